@@ -1,0 +1,5 @@
+import sys
+
+from mavsail.cli import main
+
+sys.exit(main())
