@@ -1,4 +1,4 @@
-"""The ``mavsail`` command line: ``mavsail run`` starts the boat, ``mavsail sim FILE`` runs a scenario offline.
+"""The ``mavsail`` command line: ``mavsail run`` starts the boat, ``mavsail sim FILE`` runs a scenario.
 
 Each subcommand's flags and behaviour live with the code that owns them (``add_arguments`` / ``main``);
 this module only dispatches. Usage errors exit with code 2 and one clear line, as argparse does.
