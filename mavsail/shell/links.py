@@ -1,0 +1,370 @@
+"""Links: one object per ground-station connection, between the vehicle protocol and a socket.
+
+A link owns its socket(s), a pymavlink ``MAVLink`` codec (parser state and its own outgoing sequence
+numbers) and counters of what its client sent. Every datagram is parsed with the generated codec in
+robust mode; a malformed, truncated, CRC-bad or unknown datagram is counted and dropped, never raised.
+
+Link URLs use pymavlink's spellings:
+
+- ``udpout:HOST:PORT`` sends to the address (where QGroundControl and MAVProxy listen) and accepts
+  the replies that come back to the sending socket;
+- ``udpin:HOST:PORT`` listens, learns its peer from the first datagram and sends nothing before;
+- ``tcpin:HOST:PORT`` listens for TCP clients and serves every accepted client.
+
+This project never talks off the machine: any host that is not a loopback address is refused.
+
+The seam for a poor radio: each link passes every outgoing and incoming datagram through
+``outbound_filter`` / ``inbound_filter`` (``bytes -> list[bytes]``), identity by default, so that loss,
+duplication, corruption or delay can be injected per direction without touching the protocol.
+"""
+
+from __future__ import annotations
+
+import errno
+import ipaddress
+import logging
+import socket
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+logger = logging.getLogger(__name__)
+
+LINK_KINDS = ("udpout", "udpin", "tcpin")
+_MAX_DATAGRAM_BYTES = 65535
+_MAX_TCP_CLIENTS = 8
+
+DatagramFilter = Callable[[bytes], list[bytes]]
+
+
+class LinkError(ValueError):
+    """A link URL that cannot be used: bad syntax, a port out of range, or a non-loopback address."""
+
+
+@dataclass(frozen=True)
+class LinkAddress:
+    """A parsed link URL: ``kind`` is one of ``udpout``, ``udpin``, ``tcpin``; ``host`` is loopback."""
+
+    kind: str
+    host: str
+    port: int
+
+    def __post_init__(self) -> None:
+        if self.kind not in LINK_KINDS:
+            raise LinkError(f"link kind must be one of {', '.join(LINK_KINDS)}, got {self.kind!r}")
+        if not 0 <= self.port <= 65535:
+            raise LinkError(f"port must be within 0..65535, got {self.port}")
+        if self.kind == "udpout" and self.port == 0:
+            raise LinkError("udpout needs a destination port other than 0")
+        if not _is_loopback(self.host):
+            raise LinkError(
+                f"{self.host!r} is not a loopback address: mavsail only talks to this machine (use 127.0.0.1)"
+            )
+
+    @property
+    def url(self) -> str:
+        """The URL in pymavlink's spelling, e.g. ``udpout:127.0.0.1:14550``."""
+        return f"{self.kind}:{self.host}:{self.port}"
+
+
+def _is_loopback(host: str) -> bool:
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback and ipaddress.ip_address(host).version == 4
+    except ValueError:
+        return False
+
+
+def parse_link_url(url: str) -> LinkAddress:
+    """Parse ``udpout:HOST:PORT``, ``udpin:HOST:PORT`` or ``tcpin:HOST:PORT`` into a :class:`LinkAddress`.
+
+    Raises
+    ------
+    LinkError
+        On bad syntax, an unknown kind, a bad port or a non-loopback host.
+    """
+    parts = url.strip().split(":")
+    if len(parts) != 3:
+        raise LinkError(f"link URL must look like udpout:127.0.0.1:14550, got {url!r}")
+    kind, host, port_text = parts
+    try:
+        port = int(port_text)
+    except ValueError:
+        raise LinkError(f"port in {url!r} is not an integer") from None
+    return LinkAddress(kind.lower(), "127.0.0.1" if host == "localhost" else host, port)
+
+
+@dataclass
+class LinkCounters:
+    """What went through one link; ``rx_*`` counts what the client sent, ``tx_*`` what the vehicle sent."""
+
+    rx_datagrams: int = 0
+    rx_bytes: int = 0
+    rx_messages: int = 0
+    rx_malformed: int = 0
+    tx_messages: int = 0
+    tx_bytes: int = 0
+    tx_no_peer: int = 0
+    tx_errors: int = 0
+    by_type: dict[str, int] = field(default_factory=dict)
+
+
+def _identity(data: bytes) -> list[bytes]:
+    return [data]
+
+
+def _new_codec(src_system: int) -> mavlink2.MAVLink:
+    codec = mavlink2.MAVLink(None, srcSystem=src_system, srcComponent=1)
+    codec.robust_parsing = True
+    return codec
+
+
+def _reset_parser(codec: mavlink2.MAVLink) -> None:
+    codec.buf = bytearray()
+    codec.buf_index = 0
+    codec.expected_length = mavlink2.HEADER_LEN_V1 + 2
+
+
+class Link:
+    """One ground-station connection: parse what arrives, pack and send what the vehicle says.
+
+    Parameters
+    ----------
+    address
+        Where to send or listen (loopback only).
+    number
+        The link number the vehicle sees (``Vehicle.receive(..., link=number)``).
+    src_system
+        The initial MAVLink system id packed into outgoing messages (``set_src_system`` follows
+        ``SYSID_THISMAV``). The component id is always 1.
+    """
+
+    def __init__(self, address: LinkAddress, number: int, src_system: int = 1) -> None:
+        self.address = address
+        self.number = number
+        self.counters = LinkCounters()
+        self.outbound_filter: DatagramFilter = _identity
+        self.inbound_filter: DatagramFilter = _identity
+        self._codec = _new_codec(src_system)
+
+    # -- what the loop uses -----------------------------------------------------------------------------
+    def sockets(self) -> list[socket.socket]:
+        """The sockets to wait on for reading."""
+        raise NotImplementedError
+
+    def read(self, sock: socket.socket) -> list[mavlink2.MAVLink_message]:
+        """Read what is waiting on ``sock`` (one of :meth:`sockets`) and return the decoded messages."""
+        raise NotImplementedError
+
+    def send(self, msg: mavlink2.MAVLink_message) -> bytes:
+        """Pack ``msg`` as MAVLink 2 with this link's next sequence number and send it; return the bytes."""
+        data = msg.pack(self._codec)
+        self._codec.seq = (self._codec.seq + 1) % 256
+        self.counters.tx_messages += 1
+        for datagram in self.outbound_filter(data):
+            self._write(datagram)
+        return data
+
+    def set_src_system(self, sysid: int) -> None:
+        """Use ``sysid`` as the source system of messages packed from now on."""
+        self._codec.srcSystem = sysid
+
+    @property
+    def local_port(self) -> int:
+        """The local port of the main socket (the bound port of ``udpin:...:0`` and ``tcpin:...:0``)."""
+        return self.sockets()[0].getsockname()[1]
+
+    @property
+    def connected(self) -> bool:
+        """True when the link has somewhere to send."""
+        raise NotImplementedError
+
+    def close(self) -> None:
+        """Close every socket of the link."""
+        for sock in self.sockets():
+            sock.close()
+
+    # -- shared parsing ------------------------------------------------------------------------------
+    def _write(self, datagram: bytes) -> None:
+        raise NotImplementedError
+
+    def _parse(self, codec: mavlink2.MAVLink, data: bytes, whole_datagram: bool) -> list:
+        """Decode ``data``; count it as malformed if any part is bad (or, for a datagram, left over)."""
+        self.counters.rx_bytes += len(data)
+        messages: list = []
+        bad = False
+        for chunk in self.inbound_filter(data):
+            try:
+                decoded = codec.parse_buffer(chunk) or []
+            except Exception as exc:  # the generated codec raises several kinds on hostile input
+                logger.debug("link %d: undecodable data (%s)", self.number, exc)
+                decoded = []
+                bad = True
+                _reset_parser(codec)
+            for msg in decoded:
+                if isinstance(msg, mavlink2.MAVLink_bad_data):
+                    bad = True
+                    continue
+                messages.append(msg)
+            if whole_datagram and codec.buf_len() > 0:
+                bad = True  # a truncated packet: a datagram never continues in the next one
+                _reset_parser(codec)
+        if bad:
+            self.counters.rx_malformed += 1
+            logger.debug("link %d: dropped malformed data (%d bytes)", self.number, len(data))
+        self.counters.rx_messages += len(messages)
+        by_type = self.counters.by_type
+        for msg in messages:
+            name = msg.get_type()
+            by_type[name] = by_type.get(name, 0) + 1
+        return messages
+
+
+class UdpLink(Link):
+    """``udpout`` (send to a fixed address) or ``udpin`` (send to whoever sent last)."""
+
+    def __init__(self, address: LinkAddress, number: int, src_system: int = 1) -> None:
+        super().__init__(address, number, src_system)
+        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self._sock.setblocking(False)
+        try:
+            if address.kind == "udpin":
+                self._sock.bind((address.host, address.port))
+                self._peer: tuple[str, int] | None = None
+            else:
+                self._sock.bind(("127.0.0.1", 0))
+                self._peer = (address.host, address.port)
+        except OSError as exc:
+            self._sock.close()
+            raise LinkError(f"cannot open {address.url}: {exc.strerror or exc}") from None
+
+    def sockets(self) -> list[socket.socket]:
+        return [self._sock]
+
+    @property
+    def connected(self) -> bool:
+        return self._peer is not None
+
+    @property
+    def peer(self) -> tuple[str, int] | None:
+        """The address datagrams go to (learned from the client for ``udpin``)."""
+        return self._peer
+
+    def read(self, sock: socket.socket) -> list[mavlink2.MAVLink_message]:
+        messages: list = []
+        while True:
+            try:
+                data, sender = sock.recvfrom(_MAX_DATAGRAM_BYTES)
+            except (BlockingIOError, InterruptedError):
+                return messages
+            except OSError as exc:  # e.g. ECONNREFUSED reported for an earlier send
+                logger.debug("link %d: receive error %s", self.number, exc)
+                return messages
+            self.counters.rx_datagrams += 1
+            if self.address.kind == "udpin" and sender != self._peer:
+                if not _is_loopback(sender[0]):
+                    continue
+                if self._peer is None:
+                    logger.info("link %d (%s): ground station at %s:%d",
+                                self.number, self.address.url, *sender)
+                self._peer = sender
+            messages.extend(self._parse(self._codec, data, whole_datagram=True))
+
+    def _write(self, datagram: bytes) -> None:
+        if self._peer is None:
+            self.counters.tx_no_peer += 1
+            return
+        try:
+            self._sock.sendto(datagram, self._peer)
+            self.counters.tx_bytes += len(datagram)
+        except OSError as exc:  # a full buffer or nobody listening: telemetry is best effort
+            self.counters.tx_errors += 1
+            if exc.errno not in (errno.EAGAIN, errno.ECONNREFUSED, errno.ENOBUFS):
+                logger.warning("link %d: send failed: %s", self.number, exc)
+
+
+class TcpInLink(Link):
+    """``tcpin``: listen for TCP ground stations and serve every accepted client (a byte stream each)."""
+
+    def __init__(self, address: LinkAddress, number: int, src_system: int = 1) -> None:
+        super().__init__(address, number, src_system)
+        self._listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        self._listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            self._listener.bind((address.host, address.port))
+            self._listener.listen(4)
+        except OSError as exc:
+            self._listener.close()
+            raise LinkError(f"cannot open {address.url}: {exc.strerror or exc}") from None
+        self._listener.setblocking(False)
+        self._clients: dict[socket.socket, mavlink2.MAVLink] = {}
+
+    def sockets(self) -> list[socket.socket]:
+        return [self._listener, *self._clients]
+
+    @property
+    def connected(self) -> bool:
+        return bool(self._clients)
+
+    def read(self, sock: socket.socket) -> list[mavlink2.MAVLink_message]:
+        if sock is self._listener:
+            try:
+                client, peer = self._listener.accept()
+            except OSError:
+                return []
+            if len(self._clients) >= _MAX_TCP_CLIENTS or not _is_loopback(peer[0]):
+                client.close()
+                return []
+            client.setblocking(False)
+            client.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            self._clients[client] = _new_codec(self._codec.srcSystem)
+            logger.info("link %d (%s): ground station at %s:%d", self.number, self.address.url, *peer)
+            return []
+        codec = self._clients.get(sock)
+        if codec is None:
+            return []
+        try:
+            data = sock.recv(_MAX_DATAGRAM_BYTES)
+        except (BlockingIOError, InterruptedError):
+            return []
+        except OSError:
+            data = b""
+        if not data:
+            self._drop_client(sock)
+            return []
+        self.counters.rx_datagrams += 1
+        return self._parse(codec, data, whole_datagram=False)
+
+    def _drop_client(self, sock: socket.socket) -> None:
+        self._clients.pop(sock, None)
+        sock.close()
+        logger.info("link %d (%s): a ground station disconnected", self.number, self.address.url)
+
+    def _write(self, datagram: bytes) -> None:
+        if not self._clients:
+            self.counters.tx_no_peer += 1
+            return
+        for client in list(self._clients):
+            try:
+                client.sendall(datagram)
+                self.counters.tx_bytes += len(datagram)
+            except BlockingIOError:
+                self.counters.tx_errors += 1  # a slow client loses telemetry rather than stalling the boat
+            except OSError:
+                self._drop_client(client)
+
+    def close(self) -> None:
+        for client in list(self._clients):
+            client.close()
+        self._clients.clear()
+        self._listener.close()
+
+
+def open_link(url: str | LinkAddress, number: int, src_system: int = 1) -> Link:
+    """Open the link a URL names (``udpout:``, ``udpin:``, ``tcpin:``); :class:`LinkError` if it can't."""
+    address = url if isinstance(url, LinkAddress) else parse_link_url(url)
+    if address.kind == "tcpin":
+        return TcpInLink(address, number, src_system)
+    return UdpLink(address, number, src_system)

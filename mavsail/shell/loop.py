@@ -1,0 +1,294 @@
+"""The live loop: wake for datagrams and for the vehicles' deadlines, feed them, send what they answer.
+
+Physics and control run inside ``vehicle.poll(now_s)`` in fixed steps up to ``now_s``, so the loop does not
+wake at the physics rate: it sleeps in ``select`` until the earliest ``vehicle.next_deadline()`` (telemetry,
+timers) or until a datagram arrives, whichever comes first. Deadlines are absolute simulated times
+converted to wall timeouts by the clock on every wait, so the loop never drifts; after a stall the next
+``poll`` steps the physics through the missed time ("catch-up"). If a backlog grows beyond what one
+iteration should process (the machine cannot sustain ``--speedup``), the clock slips instead, and the loop
+logs a warning with the speedup it achieved.
+
+The loop serves a list of :class:`Boat` (a vehicle, its links, and its optional files): nothing here
+assumes one vehicle per process.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import select
+import socket
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from mavsail.shell.clock import Clock
+from mavsail.shell.links import Link
+from mavsail.shell.paramfile import save_params_file, save_state_file
+from mavsail.shell.tlog import TlogWriter
+
+logger = logging.getLogger(__name__)
+
+_PR_SET_TIMERSLACK = 29
+
+
+def lower_timer_slack() -> bool:
+    """Ask Linux for 1 ns timer slack (halves the median wake-up lateness); False where unavailable."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(_PR_SET_TIMERSLACK, 1, 0, 0, 0) == 0
+    except (OSError, AttributeError):
+        return False
+
+
+@dataclass
+class Boat:
+    """One vehicle served by the loop, with its links and the files it persists to.
+
+    ``params_path``: saved (atomically) whenever ``vehicle.params_version`` changes, at most every
+    ``save_interval_wall_s`` and once more on close. ``mission_path``: ``vehicle.mission_state()`` saved
+    when it changes (checked every ``save_interval_wall_s``). ``tlog``: every packet in and out.
+    """
+
+    vehicle: Any
+    links: Sequence[Link]
+    tlog: TlogWriter | None = None
+    params_path: Path | None = None
+    mission_path: Path | None = None
+    save_interval_wall_s: float = 0.25
+    vehicle_errors: int = 0
+    unknown_link_messages: int = 0
+    _params_version_saved: int = field(default=-1, repr=False)
+    _mission_saved: Any = field(default=None, repr=False)
+    _last_save_wall_s: float = field(default=-1e9, repr=False)
+    _sysid: int = field(default=-1, repr=False)
+
+    def __post_init__(self) -> None:
+        self._by_number = {link.number: link for link in self.links}
+        if len(self._by_number) != len(self.links):
+            raise ValueError("link numbers of one boat must be distinct")
+        self._params_version_saved = getattr(self.vehicle, "params_version", 0)
+        self._sync_sysid()
+
+    def _sync_sysid(self) -> None:
+        sysid = int(getattr(self.vehicle, "sysid", 1))
+        if sysid != self._sysid:
+            for link in self.links:
+                link.set_src_system(sysid)
+            self._sysid = sysid
+
+    def send(self, outgoing: Sequence[tuple[int | None, Any]], now_s: float) -> int:
+        """Pack and send each ``(link number or None, message)``; log each once; return the count."""
+        self._sync_sysid()
+        for link_number, msg in outgoing:
+            if link_number is None:
+                targets: Sequence[Link] = self.links
+            else:
+                target = self._by_number.get(link_number)
+                if target is None:
+                    self.unknown_link_messages += 1
+                    continue
+                targets = (target,)
+            data = b""
+            for link in targets:
+                data = link.send(msg)
+            if self.tlog is not None and data:
+                self.tlog.write(data, now_s)
+        return len(outgoing)
+
+    def save_files(self, wall_now_s: float, force: bool = False) -> None:
+        """Persist parameters / mission if they changed (rate-limited unless ``force``)."""
+        if not force and wall_now_s - self._last_save_wall_s < self.save_interval_wall_s:
+            return
+        self._last_save_wall_s = wall_now_s
+        if self.params_path is not None:
+            version = self.vehicle.params_version
+            if version != self._params_version_saved:
+                save_params_file(self.params_path, self.vehicle.param_values())
+                self._params_version_saved = version
+                logger.debug("parameters saved to %s", self.params_path)
+        if self.mission_path is not None and hasattr(self.vehicle, "mission_state"):
+            state = self.vehicle.mission_state()
+            if state != self._mission_saved:
+                if self._mission_saved is not None or force or state:
+                    save_state_file(self.mission_path, state)
+                self._mission_saved = state
+
+    def close(self) -> None:
+        """Save files one last time, publish the tlog and close the links."""
+        try:
+            self.save_files(0.0, force=True)
+        finally:
+            if self.tlog is not None:
+                self.tlog.close()
+            for link in self.links:
+                link.close()
+
+
+@dataclass
+class LoopStats:
+    """Counters of a loop's life; ``achieved_speedup`` is measured over the last report window."""
+
+    iterations: int = 0
+    messages_in: int = 0
+    messages_out: int = 0
+    slips: int = 0
+    achieved_speedup: float = float("nan")
+
+
+class LiveLoop:
+    """Drive a list of boats on a clock until :meth:`stop` is called.
+
+    Parameters
+    ----------
+    boats
+        The vehicles with their links.
+    clock
+        A :class:`~mavsail.shell.clock.SpeedupClock` (real time or ``--speedup``) or a
+        :class:`~mavsail.shell.clock.LockstepClock`.
+    max_catchup_wall_s
+        The most simulated time one iteration may process, expressed in wall seconds at the clock's
+        speedup (never less than ``min_catchup_sim_s``); beyond that the clock slips.
+    report_interval_wall_s
+        How often the achieved speedup is measured (and a warning logged if it falls short).
+    """
+
+    def __init__(self, boats: Sequence[Boat], clock: Clock, *, max_catchup_wall_s: float = 0.25,
+                 min_catchup_sim_s: float = 2.0, report_interval_wall_s: float = 5.0,
+                 wall_s: Callable[[], float] = time.monotonic, max_wait_wall_s: float = 1.0) -> None:
+        if not boats:
+            raise ValueError("the loop needs at least one boat")
+        self.boats = list(boats)
+        self.clock = clock
+        self.stats = LoopStats()
+        self._wall_s = wall_s
+        speedup = getattr(clock, "speedup", 1.0)
+        self._max_chunk_sim_s = max(min_catchup_sim_s, max_catchup_wall_s * min(speedup, 1e9))
+        self._report_interval_wall_s = report_interval_wall_s
+        self._max_wait_wall_s = max_wait_wall_s
+        self._sock_owner: dict[socket.socket, tuple[Boat, Link]] = {}
+        self._wake_r, self._wake_w = socket.socketpair()
+        self._wake_r.setblocking(False)
+        self._wake_w.setblocking(False)
+        self._stopping = False
+        self._now_s = clock.now_s()
+        self._report_wall_s = wall_s()
+        self._report_sim_s = self._now_s
+        self._report_slipped_s = getattr(clock, "slipped_s", 0.0)
+        self._last_flush_wall_s = self._report_wall_s
+
+    @property
+    def now_s(self) -> float:
+        """The simulated time the boats were last brought to."""
+        return self._now_s
+
+    def stop(self) -> None:
+        """Make :meth:`run` return after the current iteration; safe from a signal handler or thread."""
+        self._stopping = True
+        try:
+            self._wake_w.send(b"x")
+        except OSError:
+            pass
+
+    def _sockets(self) -> list[socket.socket]:
+        self._sock_owner.clear()
+        for boat in self.boats:
+            for link in boat.links:
+                for sock in link.sockets():
+                    self._sock_owner[sock] = (boat, link)
+        return [self._wake_r, *self._sock_owner]
+
+    def _advance_time(self) -> float:
+        target_s = self.clock.now_s()
+        behind_s = target_s - self._now_s - self._max_chunk_sim_s
+        if behind_s > 0:
+            self.clock.slip(behind_s)
+            self.stats.slips += 1
+            target_s -= behind_s
+        self._now_s = max(self._now_s, target_s)
+        return self._now_s
+
+    def run_once(self, wait: bool = True) -> None:
+        """One iteration: wait for a datagram or the next deadline, then deliver, poll and send."""
+        socks = self._sockets()
+        timeout_s = 0.0
+        if wait:
+            deadline_s = min(boat.vehicle.next_deadline() for boat in self.boats)
+            timeout_s = min(self.clock.wall_timeout_s(deadline_s), self._max_wait_wall_s)
+        try:
+            readable, _, _ = select.select(socks, [], [], timeout_s)
+        except (InterruptedError, ValueError):  # a socket closed under us
+            readable = []
+        now_s = self._advance_time()
+        self.stats.iterations += 1
+        for sock in readable:
+            if sock is self._wake_r:
+                try:
+                    self._wake_r.recv(4096)
+                except OSError:
+                    pass
+                continue
+            boat, link = self._sock_owner[sock]
+            for msg in link.read(sock):
+                self.stats.messages_in += 1
+                if boat.tlog is not None:
+                    boat.tlog.write(bytes(msg.get_msgbuf()), now_s)
+                try:
+                    replies = boat.vehicle.receive(msg, now_s, link.number)
+                except Exception:  # the contract says it never raises; a bug must not sink the boat
+                    boat.vehicle_errors += 1
+                    if boat.vehicle_errors <= 10:
+                        logger.exception("vehicle failed on %s from link %d", msg.get_type(), link.number)
+                    continue
+                self.stats.messages_out += boat.send(replies, now_s)
+        for boat in self.boats:
+            self.stats.messages_out += boat.send(boat.vehicle.poll(now_s), now_s)
+        self._housekeeping()
+
+    def _housekeeping(self) -> None:
+        wall_now_s = self._wall_s()
+        for boat in self.boats:
+            boat.save_files(wall_now_s)
+        if wall_now_s - self._last_flush_wall_s >= 1.0:
+            self._last_flush_wall_s = wall_now_s
+            for boat in self.boats:
+                if boat.tlog is not None:
+                    boat.tlog.flush()
+        elapsed_wall_s = wall_now_s - self._report_wall_s
+        if elapsed_wall_s >= self._report_interval_wall_s:
+            achieved = (self._now_s - self._report_sim_s) / elapsed_wall_s
+            self.stats.achieved_speedup = achieved
+            slipped_s = getattr(self.clock, "slipped_s", 0.0)
+            requested = getattr(self.clock, "speedup", 1.0)
+            if slipped_s > self._report_slipped_s:
+                logger.warning("cannot sustain --speedup %g on this machine: achieved %.1fx over the last "
+                               "%.0f s", requested, achieved, elapsed_wall_s)
+            self._report_wall_s, self._report_sim_s = wall_now_s, self._now_s
+            self._report_slipped_s = slipped_s
+
+    def run(self) -> None:
+        """Iterate until :meth:`stop`; then save files, publish tlogs and close links."""
+        lower_timer_slack()
+        try:
+            while not self._stopping:
+                self.run_once()
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        """Close every boat (files saved, tlogs published, links closed) and the wake-up pair."""
+        errors = []
+        for boat in self.boats:
+            try:
+                boat.close()
+            except Exception as exc:  # close the others before reporting
+                errors.append(exc)
+        self._wake_r.close()
+        self._wake_w.close()
+        if errors:
+            raise errors[0]

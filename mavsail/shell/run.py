@@ -1,0 +1,300 @@
+"""``mavsail run``: start the boat, a real-time MAVLink vehicle that ground stations on this machine drive.
+
+With no flags it sends to ``udpout:127.0.0.1:14550``, where QGroundControl and
+``mavproxy.py --master=udpin:127.0.0.1:14550`` listen and answer the sender. A bad flag or an unreadable
+file prints one line on stderr and exits with code 2; Ctrl-C or SIGTERM stops cleanly (parameters saved,
+tlog published) and exits with 0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+import signal
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from mavsail.shell.clock import SpeedupClock
+from mavsail.shell.links import Link, LinkAddress, LinkError, open_link, parse_link_url
+from mavsail.shell.loop import Boat, LiveLoop
+from mavsail.shell.paramfile import (
+    ParamsFileError,
+    load_params_file,
+    load_state_file,
+    mission_state_path,
+    save_params_file,
+)
+from mavsail.shell.tlog import TlogWriter
+
+logger = logging.getLogger("mavsail.run")
+
+DEFAULT_OUT = "udpout:127.0.0.1:14550"
+# Open water in the central Solent, east of Cowes and clear of the Bramble Bank (which dries at low
+# springs and lies at about 50.787 N, 1.293 W); heading east there is ~10 km of water towards Spithead.
+DEFAULT_HOME = (50.7800, -1.2700, 0.0, 90.0)
+_DEFAULT_HOME_TEXT = ",".join(f"{v:g}" for v in DEFAULT_HOME)
+EXIT_USAGE = 2
+
+
+class UsageError(ValueError):
+    """A flag or file the user must fix; reported as one line on stderr with exit code 2."""
+
+
+@dataclass(frozen=True)
+class Home:
+    """Where the boat starts: latitude, longitude (degrees), altitude (m) and compass heading (degrees)."""
+
+    lat_deg: float
+    lon_deg: float
+    alt_m: float = 0.0
+    heading_cw_deg: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not -90.0 <= self.lat_deg <= 90.0:
+            raise ValueError(f"home latitude must be within [-90, 90], got {self.lat_deg!r}")
+        if not -180.0 <= self.lon_deg <= 180.0:
+            raise ValueError(f"home longitude must be within [-180, 180], got {self.lon_deg!r}")
+        if self.lat_deg == 0.0 and self.lon_deg == 0.0:
+            raise ValueError("home 0,0 is what ground stations read as 'no position'; pick a real place")
+        if not math.isfinite(self.alt_m):
+            raise ValueError(f"home altitude must be finite, got {self.alt_m!r}")
+        if not 0.0 <= self.heading_cw_deg <= 360.0:
+            raise ValueError(f"home heading must be within [0, 360] degrees, got {self.heading_cw_deg!r}")
+
+
+def parse_home(text: str) -> Home:
+    """Parse ``LAT,LON[,ALT,HEADING]`` (degrees, metres, compass degrees)."""
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) not in (2, 3, 4):
+        raise ValueError(f"--home must be LAT,LON[,ALT,HEADING], got {text!r}")
+    try:
+        numbers = [float(p) for p in parts]
+    except ValueError:
+        raise ValueError(f"--home must be numbers LAT,LON[,ALT,HEADING], got {text!r}") from None
+    return Home(*numbers)
+
+
+def _home_arg(text: str) -> Home:
+    try:
+        return parse_home(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _out_arg(text: str) -> LinkAddress:
+    try:
+        return parse_link_url(text)
+    except LinkError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _speedup_arg(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--speedup must be a number, got {text!r}") from None
+    if not 0 < value < math.inf:
+        raise argparse.ArgumentTypeError(f"--speedup must be > 0 and finite, got {text!r}")
+    return value
+
+
+def _sysid_arg(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--sysid must be an integer 1..255, got {text!r}") from None
+    if not 1 <= value <= 255:
+        raise argparse.ArgumentTypeError(f"--sysid must be within 1..255, got {value}")
+    return value
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Register the flags of ``mavsail run``."""
+    parser.add_argument("--out", action="append", type=_out_arg, metavar="URL",
+                        help=f"a ground-station link, repeatable: udpout:HOST:PORT, udpin:HOST:PORT or "
+                             f"tcpin:HOST:PORT, loopback only (default {DEFAULT_OUT})")
+    parser.add_argument("--sysid", type=_sysid_arg, default=None, metavar="N",
+                        help="MAVLink system id (SYSID_THISMAV; default 1 or the params file's value)")
+    parser.add_argument("--home", type=_home_arg, default=None, metavar="LAT,LON[,ALT,HEADING]",
+                        help=f"start position and compass heading (default {_DEFAULT_HOME_TEXT}: "
+                             "the Solent east of Cowes)")
+    parser.add_argument("--speedup", type=_speedup_arg, default=1.0, metavar="X",
+                        help="simulated time runs X times faster than the wall clock (default 1)")
+    parser.add_argument("--scenario", type=Path, default=None, metavar="FILE",
+                        help="a scenario file (sim/*.toml) choosing the boat and controller")
+    parser.add_argument("--params", type=Path, default=None, metavar="FILE",
+                        help="load parameters from FILE (NAME VALUE lines), save them there on every change")
+    parser.add_argument("--tlog", type=Path, default=None, metavar="FILE",
+                        help="write a MAVLink telemetry log of both directions (mavlogdump.py, MAVExplorer)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed for noise and gusts (default 0)")
+    parser.add_argument("--log-level", default="INFO", type=str.upper,
+                        choices=["DEBUG", "INFO", "WARNING", "ERROR"], help="logging level (default INFO)")
+
+
+def _load_model(scenario: Path | None) -> Any:
+    """The yaw model of ``--scenario FILE``, or None for the vehicle's default (the paper's final model)."""
+    if scenario is None:
+        return None
+    if not scenario.is_file():
+        raise UsageError(f"--scenario {str(scenario)!r}: no such file")
+    try:
+        from mavsail.model import load_scenario
+    except ImportError:
+        raise UsageError("--scenario: no scenario loader in this build (mavsail.model)") from None
+    try:
+        loaded = load_scenario(scenario)
+    except (OSError, ValueError) as exc:
+        raise UsageError(f"--scenario {str(scenario)!r}: {exc}") from None
+    model = getattr(loaded, "model", loaded)
+    return model
+
+
+def _connect_hint(address: LinkAddress, link: Link) -> str:
+    if address.kind == "udpout":
+        hint = f"sending to {address.url}: connect with mavproxy.py --master=udpin:{address.host}:"
+        hint += str(address.port)
+        return hint + (" (or QGroundControl, which listens there)" if address.port == 14550 else "")
+    if address.kind == "udpin":
+        return (f"listening on udpin:{address.host}:{link.local_port}: connect with "
+                f"mavproxy.py --master=udpout:{address.host}:{link.local_port}")
+    return (f"listening on tcpin:{address.host}:{link.local_port}: connect with "
+            f"mavproxy.py --master=tcp:{address.host}:{link.local_port}")
+
+
+def build_boat(args: argparse.Namespace) -> tuple[Boat, list[str]]:
+    """Create the vehicle, its links and files from parsed flags; return the boat and the start lines to log.
+
+    Raises
+    ------
+    UsageError
+        For any file or flag that cannot be used; nothing is left open.
+    """
+    from mavsail.vehicle import Vehicle, VehicleConfig
+
+    home = args.home or Home(*DEFAULT_HOME)
+    addresses: list[LinkAddress] = args.out or [parse_link_url(DEFAULT_OUT)]
+    model = _load_model(args.scenario)
+
+    initial_params: dict[str, float] = {}
+    initial_mission = None
+    mission_path = None
+    notes: list[str] = []
+    if args.params is not None:
+        if args.params.is_dir() or not args.params.parent.is_dir():
+            raise UsageError(f"--params {str(args.params)!r}: not a file in an existing directory")
+        try:
+            loaded = load_params_file(args.params)
+            mission_path = mission_state_path(args.params)
+            initial_mission = load_state_file(mission_path)
+        except ParamsFileError as exc:
+            raise UsageError(str(exc)) from None
+        initial_params = loaded.values
+        for problem in loaded.problems:
+            logger.warning("%s", problem)
+        notes.append(f"parameters: {len(initial_params)} loaded from {args.params}" if loaded.existed
+                     else f"parameters: {args.params} does not exist yet; it will be created")
+    if args.sysid is not None:
+        initial_params = {**initial_params, "SYSID_THISMAV": float(args.sysid)}
+    sysid = int(initial_params.get("SYSID_THISMAV", 1))
+
+    config_kwargs: dict[str, Any] = dict(
+        sysid=sysid, home_lat_deg=home.lat_deg, home_lon_deg=home.lon_deg, home_alt_m=home.alt_m,
+        home_heading_cw_deg=home.heading_cw_deg % 360.0, seed=args.seed, initial_params=initial_params,
+    )
+    if model is not None:
+        config_kwargs["model"] = model
+    if initial_mission is not None:
+        config_kwargs["initial_mission"] = initial_mission
+    try:
+        config = VehicleConfig(**config_kwargs)
+    except (TypeError, ValueError) as exc:
+        raise UsageError(f"cannot configure the boat: {exc}") from None
+
+    tlog = None
+    links: list[Link] = []
+    try:
+        for number, address in enumerate(addresses):
+            links.append(open_link(address, number, src_system=sysid))
+        if args.tlog is not None:
+            try:
+                tlog = TlogWriter(args.tlog, epoch_unix_s=time.time())
+            except (OSError, ValueError) as exc:
+                raise UsageError(f"--tlog {str(args.tlog)!r}: {exc}") from None
+        vehicle = Vehicle(config, 0.0)
+        if args.params is not None:
+            try:
+                save_params_file(args.params, vehicle.param_values())
+            except (OSError, ParamsFileError) as exc:
+                raise UsageError(f"--params {str(args.params)!r}: cannot write: {exc}") from None
+    except LinkError as exc:
+        for link in links:
+            link.close()
+        raise UsageError(str(exc)) from None
+    except BaseException:
+        for link in links:
+            link.close()
+        if tlog is not None:
+            tlog.close()
+        raise
+
+    boat = Boat(vehicle=vehicle, links=links, tlog=tlog, params_path=args.params, mission_path=mission_path)
+    lines = [f"boat sysid {vehicle.sysid} at {home.lat_deg:.5f},{home.lon_deg:.5f} heading "
+             f"{home.heading_cw_deg:g}; speedup {args.speedup:g}"]
+    lines += [_connect_hint(address, link) for address, link in zip(addresses, links, strict=True)]
+    lines += notes
+    if tlog is not None:
+        lines.append(f"tlog: {args.tlog}")
+    return boat, lines
+
+
+def _configure_logging(level: str) -> None:
+    logging.basicConfig(level=getattr(logging, level), stream=sys.stderr,
+                        format="mavsail %(levelname)s: %(message)s")
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run the boat until Ctrl-C or SIGTERM; return the exit code (0 clean stop, 2 usage error, 1 failure)."""
+    _configure_logging(args.log_level)
+    try:
+        boat, lines = build_boat(args)
+    except UsageError as exc:
+        print(f"mavsail run: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    loop = LiveLoop([boat], SpeedupClock(args.speedup))
+
+    def _stop(signum: int, frame: object) -> None:
+        logger.info("stopping (%s)", signal.Signals(signum).name)
+        loop.stop()
+
+    previous = {sig: signal.signal(sig, _stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    for line in lines:
+        logger.info("%s", line)
+    try:
+        loop.run()
+    except Exception:
+        logger.exception("the live loop failed; files were saved")
+        return 1
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    counters = [link.counters for link in boat.links]
+    logger.info("stopped at simulated %.1f s: %d messages in (%d malformed datagrams), %d out",
+                loop.now_s, sum(c.rx_messages for c in counters), sum(c.rx_malformed for c in counters),
+                sum(c.tx_messages for c in counters))
+    return 0
+
+
+def run_argv(argv: Sequence[str]) -> int:
+    """Parse ``argv`` as ``mavsail run`` flags and run (for ``python -m mavsail.shell.run``)."""
+    parser = argparse.ArgumentParser(prog="mavsail run", description=__doc__.splitlines()[0])
+    add_arguments(parser)
+    return main(parser.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(run_argv(sys.argv[1:]))
