@@ -2,7 +2,8 @@
 
 A link owns its socket(s), a pymavlink ``MAVLink`` codec (parser state and its own outgoing sequence
 numbers) and counters of what its client sent. Every datagram is parsed with the generated codec in
-robust mode; a malformed, truncated, CRC-bad or unknown datagram is counted and dropped, never raised.
+robust mode; a malformed, truncated or CRC-bad datagram is counted and dropped, never raised, and a
+message whose id is not in the ardupilotmega dialect (its CRC cannot be checked) is counted and dropped.
 
 Link URLs use pymavlink's spellings:
 
@@ -104,6 +105,7 @@ class LinkCounters:
     rx_bytes: int = 0
     rx_messages: int = 0
     rx_malformed: int = 0
+    rx_unknown: int = 0
     tx_messages: int = 0
     tx_bytes: int = 0
     tx_no_peer: int = 0
@@ -206,6 +208,10 @@ class Link:
             for msg in decoded:
                 if isinstance(msg, mavlink2.MAVLink_bad_data):
                     bad = True
+                    continue
+                if isinstance(msg, mavlink2.MAVLink_unknown):
+                    # an id outside the dialect: its CRC cannot be checked, so nothing in it is trusted
+                    self.counters.rx_unknown += 1
                     continue
                 messages.append(msg)
             if whole_datagram and codec.buf_len() > 0:

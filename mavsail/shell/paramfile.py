@@ -23,6 +23,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 MAX_PARAM_NAME_CHARS = 16
 
 
@@ -94,12 +96,21 @@ def load_params_file(path: str | os.PathLike[str]) -> LoadedParams:
 
 
 def format_params(values: Mapping[str, float]) -> str:
-    """Return the text of a parameter file: sorted ``NAME VALUE`` lines, integers without a decimal point."""
+    """Return the text of a parameter file: sorted ``NAME VALUE`` lines, integers without a decimal point.
+
+    Values that are exactly single precision (what MAVLink carries) are written in their shortest
+    float32 spelling, which reads back to the same float32; others in full double precision.
+    """
     lines = []
     for name in sorted(values):
         value = float(values[name])
-        # float32 parameters need 9 significant digits to survive the round trip
-        text = str(int(value)) if value.is_integer() and abs(value) < 2**53 else f"{value:.9g}"
+        if value.is_integer() and abs(value) < 2**53:
+            text = str(int(value))
+        elif float(np.float32(value)) == value:
+            # a single-precision parameter: its shortest float32 spelling ("0.1", not 0.100000001)
+            text = repr(float(str(np.float32(value))))
+        else:
+            text = repr(value)
         lines.append(f"{name:<16} {text}\n")
     return "".join(lines)
 

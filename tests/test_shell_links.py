@@ -1,0 +1,193 @@
+"""Links over real loopback sockets: URL rules, packing, parsing, malformed datagrams, udpin/tcpin peers."""
+
+from __future__ import annotations
+
+import select
+import socket
+
+import pytest
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from mavsail.shell.links import LinkError, open_link, parse_link_url
+
+pytestmark = pytest.mark.udp
+
+
+def _heartbeat() -> mavlink2.MAVLink_heartbeat_message:
+    return mavlink2.MAVLink_heartbeat_message(11, 3, 1, 15, 4, 3)
+
+
+def _gcs_codec(sysid: int = 255) -> mavlink2.MAVLink:
+    codec = mavlink2.MAVLink(None, srcSystem=sysid, srcComponent=190)
+    codec.robust_parsing = True
+    return codec
+
+
+def _packet(msg, codec=None) -> bytes:
+    return msg.pack(codec or _gcs_codec())
+
+
+def _read_all(link, timeout_s: float = 2.0) -> list:
+    """Wait (on a real socket) for the link to have data, then read it."""
+    ready, _, _ = select.select(link.sockets(), [], [], timeout_s)
+    out = []
+    for sock in ready:
+        out.extend(link.read(sock))
+    return out
+
+
+@pytest.fixture
+def listener():
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sock.settimeout(2.0)
+    yield sock
+    sock.close()
+
+
+@pytest.mark.parametrize("url", [
+    "udpout:10.0.0.1:14550", "udpin:0.0.0.0:14550", "tcpin:192.168.1.2:5760", "udpout:example.com:14550",
+])
+def test_non_loopback_addresses_are_refused(url):
+    with pytest.raises(LinkError, match="loopback"):
+        parse_link_url(url)
+
+
+@pytest.mark.parametrize("url", ["udp:127.0.0.1:14550", "udpout:127.0.0.1", "udpout:127.0.0.1:x",
+                                 "udpout:127.0.0.1:70000", "udpout:127.0.0.1:0"])
+def test_bad_urls_are_refused_with_a_reason(url):
+    with pytest.raises(LinkError):
+        parse_link_url(url)
+
+
+def test_localhost_is_spelled_as_the_loopback_address():
+    assert parse_link_url("udpin:localhost:0").host == "127.0.0.1"
+
+
+def test_udpout_packs_mavlink2_with_own_sequence_and_follows_sysid(listener):
+    port = listener.getsockname()[1]
+    link = open_link(f"udpout:127.0.0.1:{port}", 0, src_system=7)
+    try:
+        link.send(_heartbeat())
+        link.set_src_system(9)
+        link.send(_heartbeat())
+        parser = _gcs_codec()
+        first = parser.parse_buffer(listener.recv(1000))[0]
+        second = parser.parse_buffer(listener.recv(1000))[0]
+    finally:
+        link.close()
+    assert first.get_msgbuf()[0] == mavlink2.PROTOCOL_MARKER_V2
+    assert (first.get_srcSystem(), first.get_srcComponent(), first.get_seq()) == (7, 1, 0)
+    assert (second.get_srcSystem(), second.get_seq()) == (9, 1)
+    assert link.counters.tx_messages == 2
+
+
+def test_udpout_receives_the_replies_sent_back_to_it(listener):
+    port = listener.getsockname()[1]
+    link = open_link(f"udpout:127.0.0.1:{port}", 3)
+    try:
+        link.send(_heartbeat())
+        _, vehicle_addr = listener.recvfrom(1000)
+        listener.sendto(_packet(mavlink2.MAVLink_param_request_list_message(1, 1)), vehicle_addr)
+        msgs = _read_all(link)
+    finally:
+        link.close()
+    assert [m.get_type() for m in msgs] == ["PARAM_REQUEST_LIST"]
+    assert link.counters.by_type == {"PARAM_REQUEST_LIST": 1}
+
+
+def test_malformed_truncated_and_crc_bad_datagrams_are_counted_and_dropped(listener):
+    link = open_link("udpin:127.0.0.1:0", 0)
+    good = _packet(mavlink2.MAVLink_param_request_list_message(1, 1))
+    crc_bad = bytearray(good)
+    crc_bad[-1] ^= 0xFF
+    unknown_id = bytearray(_packet(_heartbeat()))
+    unknown_id[7:10] = (60000).to_bytes(3, "little")  # no such message id in the dialect
+    try:
+        target = ("127.0.0.1", link.local_port)
+        datagrams = (b"\x00garbage", good[:-5], bytes(crc_bad), bytes(unknown_id), good, b"", good + good)
+        for datagram in datagrams:
+            listener.sendto(datagram, target)
+        msgs = []
+        for _ in range(20):
+            msgs.extend(_read_all(link, 0.5))
+            if link.counters.rx_datagrams >= 7:
+                break
+    finally:
+        link.close()
+    # the good packet after the truncated one must decode: a truncated datagram does not poison the next
+    assert [m.get_type() for m in msgs] == ["PARAM_REQUEST_LIST"] * 3
+    assert link.counters.rx_datagrams == 7
+    assert link.counters.rx_malformed == 3
+    assert link.counters.rx_unknown == 1
+    assert link.counters.rx_messages == 3
+
+
+def test_udpin_sends_nothing_before_a_client_then_answers_the_latest_sender(listener):
+    link = open_link("udpin:127.0.0.1:0", 0)
+    other = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    other.bind(("127.0.0.1", 0))
+    other.settimeout(2.0)
+    try:
+        link.send(_heartbeat())
+        assert link.counters.tx_no_peer == 1 and not link.connected
+        listener.sendto(_packet(_heartbeat()), ("127.0.0.1", link.local_port))
+        _read_all(link)
+        assert link.peer == listener.getsockname()
+        link.send(_heartbeat())
+        assert _gcs_codec().parse_buffer(listener.recv(1000))[0].get_type() == "HEARTBEAT"
+        other.sendto(_packet(_heartbeat()), ("127.0.0.1", link.local_port))
+        _read_all(link)
+        link.send(_heartbeat())
+        assert _gcs_codec().parse_buffer(other.recv(1000))[0].get_type() == "HEARTBEAT"
+    finally:
+        link.close()
+        other.close()
+
+
+def test_tcpin_serves_a_client_across_split_reads():
+    link = open_link("tcpin:127.0.0.1:0", 0)
+    client = socket.create_connection(("127.0.0.1", link.local_port), timeout=2.0)
+    try:
+        _read_all(link)  # accept
+        assert link.connected
+        packet = _packet(mavlink2.MAVLink_param_request_list_message(1, 1))
+        client.sendall(packet[:5])
+        first = _read_all(link)
+        client.sendall(packet[5:])
+        second = _read_all(link)
+        link.send(_heartbeat())
+        reply = _gcs_codec().parse_buffer(client.recv(1000))
+    finally:
+        client.close()
+        link.close()
+    assert first == [] and [m.get_type() for m in second] == ["PARAM_REQUEST_LIST"]
+    assert link.counters.rx_malformed == 0
+    assert reply[0].get_type() == "HEARTBEAT"
+
+
+def test_outbound_filter_is_the_seam_for_a_lossy_radio(listener):
+    port = listener.getsockname()[1]
+    link = open_link(f"udpout:127.0.0.1:{port}", 0)
+    sent = []
+    link.outbound_filter = lambda data: sent.append(data) or ([] if len(sent) % 2 else [data, data])
+    try:
+        for _ in range(4):
+            link.send(_heartbeat())
+        listener.settimeout(0.5)
+        received = []
+        try:
+            while True:
+                received.append(listener.recv(1000))
+        except TimeoutError:
+            pass
+    finally:
+        link.close()
+    assert len(sent) == 4
+    assert received == [sent[1], sent[1], sent[3], sent[3]]
+
+
+def test_a_busy_port_is_a_link_error(listener):
+    port = listener.getsockname()[1]
+    with pytest.raises(LinkError, match="cannot open"):
+        open_link(f"udpin:127.0.0.1:{port}", 0)
