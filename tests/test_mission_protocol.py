@@ -48,12 +48,28 @@ def send(mm: MissionManager, wire: Wire, msg: M.MAVLink_message, now_s: float, l
     return [m for _, m in wire.down(mm.handle(wire.up(msg), now_s, link))]
 
 
-def waypoint(lat_deg: float, lon_deg: float, seq: int, command: int = M.MAV_CMD_NAV_WAYPOINT,
-             params: tuple[float, float, float, float] = (0.0, 0.0, 0.0, math.nan),
-             mission_type: int = 0, frame: int = M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT) -> M.MAVLink_message:
+def waypoint(
+    lat_deg: float,
+    lon_deg: float,
+    seq: int,
+    command: int = M.MAV_CMD_NAV_WAYPOINT,
+    params: tuple[float, float, float, float] = (0.0, 0.0, 0.0, math.nan),
+    mission_type: int = 0,
+    frame: int = M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+) -> M.MAVLink_message:
     return M.MAVLink_mission_item_int_message(
-        1, 1, seq, frame, command, 0, 1, *params,
-        round(lat_deg * 1e7), round(lon_deg * 1e7), 0.0, mission_type,
+        1,
+        1,
+        seq,
+        frame,
+        command,
+        0,
+        1,
+        *params,
+        round(lat_deg * 1e7),
+        round(lon_deg * 1e7),
+        0.0,
+        mission_type,
     )
 
 
@@ -65,8 +81,14 @@ def square_items(n: int = 5) -> list[M.MAVLink_message]:
     return msgs
 
 
-def upload(mm: MissionManager, wire: Wire, items: list[M.MAVLink_message], mission_type: int = 0,
-           now_s: float = 0.0, link: int = 0) -> list:
+def upload(
+    mm: MissionManager,
+    wire: Wire,
+    items: list[M.MAVLink_message],
+    mission_type: int = 0,
+    now_s: float = 0.0,
+    link: int = 0,
+) -> list:
     """Upload as a well-behaved ground station: answer each request with the item it asks for."""
     replies = send(mm, wire, M.MAVLink_mission_count_message(1, 1, len(items), mission_type), now_s, link)
     seen = []
@@ -146,8 +168,23 @@ def test_home_is_seq_zero_whatever_was_uploaded(mm: MissionManager, wire: Wire) 
 
 def test_legacy_float_items_are_requested_as_int_and_served_as_float(mm: MissionManager, wire: Wire) -> None:
     floats = [
-        M.MAVLink_mission_item_message(1, 1, seq, M.MAV_FRAME_GLOBAL_RELATIVE_ALT, 16, 0, 1, 0, 0, 0, 0,
-                                       HOME[0] + 0.001 * seq, HOME[1], 0.0, 0)
+        M.MAVLink_mission_item_message(
+            1,
+            1,
+            seq,
+            M.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+            16,
+            0,
+            1,
+            0,
+            0,
+            0,
+            0,
+            HOME[0] + 0.001 * seq,
+            HOME[1],
+            0.0,
+            0,
+        )
         for seq in range(3)
     ]
     replies = upload(mm, wire, floats)
@@ -160,16 +197,22 @@ def test_legacy_float_items_are_requested_as_int_and_served_as_float(mm: Mission
     assert got[2].x == pytest.approx(HOME[0] + 0.002, abs=1e-5)
 
 
-@pytest.mark.parametrize("mission_type, command, params", [
-    (1, M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, (4, 0, 0, 0)),
-    (2, M.MAV_CMD_NAV_RALLY_POINT, (0, 0, 0, 0)),
-])
-def test_fence_and_rally_lists_are_separate(mm: MissionManager, wire: Wire, mission_type: int,
-                                            command: int, params: tuple) -> None:
+@pytest.mark.parametrize(
+    "mission_type, command, params",
+    [
+        (1, M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, (4, 0, 0, 0)),
+        (2, M.MAV_CMD_NAV_RALLY_POINT, (0, 0, 0, 0)),
+    ],
+)
+def test_fence_and_rally_lists_are_separate(
+    mm: MissionManager, wire: Wire, mission_type: int, command: int, params: tuple
+) -> None:
     upload(mm, wire, square_items(3))
     corners = [(0.002, 0.002), (0.002, -0.002), (-0.002, -0.002), (-0.002, 0.002)]
-    msgs = [waypoint(HOME[0] + dn, HOME[1] + de, i, command, params, mission_type, M.MAV_FRAME_GLOBAL_INT)
-            for i, (dn, de) in enumerate(corners)]
+    msgs = [
+        waypoint(HOME[0] + dn, HOME[1] + de, i, command, params, mission_type, M.MAV_FRAME_GLOBAL_INT)
+        for i, (dn, de) in enumerate(corners)
+    ]
     assert upload(mm, wire, msgs, mission_type)[-1].type == M.MAV_MISSION_ACCEPTED
     assert [i.command for i in mm.items(mission_type)] == [command] * 4
     assert len(download(mm, wire, mission_type)) == 4
@@ -300,20 +343,29 @@ def test_too_many_items_is_no_space(mm: MissionManager, wire: Wire) -> None:
     assert req.get_type() == "MISSION_REQUEST_INT"
 
 
-@pytest.mark.parametrize("command, params, lat, frame, expected", [
-    (M.MAV_CMD_NAV_TAKEOFF, (0, 0, 0, 0), HOME[0], 6, M.MAV_MISSION_UNSUPPORTED),
-    (M.MAV_CMD_DO_SET_SERVO, (1, 1500, 0, 0), HOME[0], 2, M.MAV_MISSION_UNSUPPORTED),
-    (M.MAV_CMD_NAV_WAYPOINT, (0, 0, 0, 0), HOME[0], M.MAV_FRAME_LOCAL_NED, M.MAV_MISSION_UNSUPPORTED_FRAME),
-    (M.MAV_CMD_NAV_WAYPOINT, (0, 0, 0, 0), 95.0, 6, M.MAV_MISSION_INVALID_PARAM5_X),
-    (M.MAV_CMD_NAV_WAYPOINT, (-1, 0, 0, 0), HOME[0], 6, M.MAV_MISSION_INVALID_PARAM1),
-    (M.MAV_CMD_NAV_WAYPOINT, (0, math.inf, 0, 0), HOME[0], 6, M.MAV_MISSION_INVALID_PARAM2),
-    (M.MAV_CMD_NAV_LOITER_TIME, (math.nan, 0, 0, 0), HOME[0], 6, M.MAV_MISSION_INVALID_PARAM1),
-    (M.MAV_CMD_NAV_LOITER_TURNS, (0, 0, 0, 0), HOME[0], 6, M.MAV_MISSION_INVALID_PARAM1),
-    (M.MAV_CMD_DO_JUMP, (1.5, 2, 0, 0), 0.0, 2, M.MAV_MISSION_INVALID_PARAM1),
-    (M.MAV_CMD_DO_JUMP, (9, 2, 0, 0), 0.0, 2, M.MAV_MISSION_INVALID_PARAM1),  # beyond the list
-    (M.MAV_CMD_CONDITION_YAW, (90, 10, 2, 0), 0.0, 2, M.MAV_MISSION_INVALID_PARAM3),
-    (M.MAV_CMD_DO_CHANGE_SPEED, (1, math.inf, 0, 0), 0.0, 2, M.MAV_MISSION_INVALID_PARAM2),
-])
+@pytest.mark.parametrize(
+    "command, params, lat, frame, expected",
+    [
+        (M.MAV_CMD_NAV_TAKEOFF, (0, 0, 0, 0), HOME[0], 6, M.MAV_MISSION_UNSUPPORTED),
+        (M.MAV_CMD_DO_SET_SERVO, (1, 1500, 0, 0), HOME[0], 2, M.MAV_MISSION_UNSUPPORTED),
+        (
+            M.MAV_CMD_NAV_WAYPOINT,
+            (0, 0, 0, 0),
+            HOME[0],
+            M.MAV_FRAME_LOCAL_NED,
+            M.MAV_MISSION_UNSUPPORTED_FRAME,
+        ),
+        (M.MAV_CMD_NAV_WAYPOINT, (0, 0, 0, 0), 95.0, 6, M.MAV_MISSION_INVALID_PARAM5_X),
+        (M.MAV_CMD_NAV_WAYPOINT, (-1, 0, 0, 0), HOME[0], 6, M.MAV_MISSION_INVALID_PARAM1),
+        (M.MAV_CMD_NAV_WAYPOINT, (0, math.inf, 0, 0), HOME[0], 6, M.MAV_MISSION_INVALID_PARAM2),
+        (M.MAV_CMD_NAV_LOITER_TIME, (math.nan, 0, 0, 0), HOME[0], 6, M.MAV_MISSION_INVALID_PARAM1),
+        (M.MAV_CMD_NAV_LOITER_TURNS, (0, 0, 0, 0), HOME[0], 6, M.MAV_MISSION_INVALID_PARAM1),
+        (M.MAV_CMD_DO_JUMP, (1.5, 2, 0, 0), 0.0, 2, M.MAV_MISSION_INVALID_PARAM1),
+        (M.MAV_CMD_DO_JUMP, (9, 2, 0, 0), 0.0, 2, M.MAV_MISSION_INVALID_PARAM1),  # beyond the list
+        (M.MAV_CMD_CONDITION_YAW, (90, 10, 2, 0), 0.0, 2, M.MAV_MISSION_INVALID_PARAM3),
+        (M.MAV_CMD_DO_CHANGE_SPEED, (1, math.inf, 0, 0), 0.0, 2, M.MAV_MISSION_INVALID_PARAM2),
+    ],
+)
 def test_bad_item_refuses_the_upload_and_keeps_the_old_mission(
     mm: MissionManager, wire: Wire, command: int, params: tuple, lat: float, frame: int, expected: int
 ) -> None:
@@ -329,9 +381,18 @@ def test_bad_item_refuses_the_upload_and_keeps_the_old_mission(
 
 def test_bad_fence_polygon_is_refused(mm: MissionManager, wire: Wire) -> None:
     # three vertices that claim to belong to a 4-vertex polygon
-    msgs = [waypoint(HOME[0] + 0.001 * i, HOME[1] + 0.001 * (i % 2), i,
-                     M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, (4, 0, 0, 0), 1, M.MAV_FRAME_GLOBAL_INT)
-            for i in range(3)]
+    msgs = [
+        waypoint(
+            HOME[0] + 0.001 * i,
+            HOME[1] + 0.001 * (i % 2),
+            i,
+            M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+            (4, 0, 0, 0),
+            1,
+            M.MAV_FRAME_GLOBAL_INT,
+        )
+        for i in range(3)
+    ]
     assert upload(mm, wire, msgs, 1)[-1].type == M.MAV_MISSION_INVALID_PARAM1
     assert mm.items(1) == ()
 
@@ -388,8 +449,9 @@ def test_persistence_round_trip_through_json(mm: MissionManager, wire: Wire) -> 
 
 def test_from_dict_refuses_bad_stores_without_partial_state() -> None:
     good = MissionManager()
-    good.replace(0, [MissionItem(command=16, x=0, y=0),
-                     MissionItem(command=16, x=507_860_000, y=-12_850_000)])
+    good.replace(
+        0, [MissionItem(command=16, x=0, y=0), MissionItem(command=16, x=507_860_000, y=-12_850_000)]
+    )
     data = good.to_dict()
     data["lists"]["mission"][1]["command"] = 22  # NAV_TAKEOFF
     with pytest.raises(MissionError, match="UNSUPPORTED"):

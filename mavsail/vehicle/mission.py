@@ -59,20 +59,26 @@ _REACK_WINDOW_S = UPLOAD_TIMEOUT_S
 
 # Commands the boat can execute, per mission_type.
 C = mavlink
-NAV_POSITION_COMMANDS = frozenset({
-    C.MAV_CMD_NAV_WAYPOINT,
-    C.MAV_CMD_NAV_LOITER_UNLIM,
-    C.MAV_CMD_NAV_LOITER_TURNS,
-    C.MAV_CMD_NAV_LOITER_TIME,
-})
-FENCE_VERTEX_COMMANDS = frozenset({
-    C.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
-    C.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
-})
-FENCE_CIRCLE_COMMANDS = frozenset({
-    C.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
-    C.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
-})
+NAV_POSITION_COMMANDS = frozenset(
+    {
+        C.MAV_CMD_NAV_WAYPOINT,
+        C.MAV_CMD_NAV_LOITER_UNLIM,
+        C.MAV_CMD_NAV_LOITER_TURNS,
+        C.MAV_CMD_NAV_LOITER_TIME,
+    }
+)
+FENCE_VERTEX_COMMANDS = frozenset(
+    {
+        C.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+        C.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+    }
+)
+FENCE_CIRCLE_COMMANDS = frozenset(
+    {
+        C.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
+        C.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
+    }
+)
 SUPPORTED_COMMANDS: Mapping[int, frozenset[int]] = {
     MISSION_TYPE_MISSION: NAV_POSITION_COMMANDS
     | {
@@ -93,14 +99,16 @@ _POSITION_COMMANDS = (
     | FENCE_CIRCLE_COMMANDS
     | {C.MAV_CMD_NAV_FENCE_RETURN_POINT, C.MAV_CMD_NAV_RALLY_POINT}
 )
-_GLOBAL_FRAMES = frozenset({
-    C.MAV_FRAME_GLOBAL,
-    C.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-    C.MAV_FRAME_GLOBAL_INT,
-    C.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-    C.MAV_FRAME_GLOBAL_TERRAIN_ALT,
-    C.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
-})
+_GLOBAL_FRAMES = frozenset(
+    {
+        C.MAV_FRAME_GLOBAL,
+        C.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+        C.MAV_FRAME_GLOBAL_INT,
+        C.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+        C.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+        C.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+    }
+)
 _ACCEPTED_FRAMES = _GLOBAL_FRAMES | {C.MAV_FRAME_MISSION}
 # frames whose x/y are latitude/longitude in degrees in the float MISSION_ITEM
 _FLOAT_DEG_FRAMES = _GLOBAL_FRAMES
@@ -206,8 +214,21 @@ class MissionItem:
     ) -> mavlink.MAVLink_mission_item_int_message:
         """This item as the MISSION_ITEM_INT a download sends."""
         return mavlink.MAVLink_mission_item_int_message(
-            target_system, target_component, seq, self.frame, self.command, current, self.autocontinue,
-            self.param1, self.param2, self.param3, self.param4, self.x, self.y, self.z, self.mission_type,
+            target_system,
+            target_component,
+            seq,
+            self.frame,
+            self.command,
+            current,
+            self.autocontinue,
+            self.param1,
+            self.param2,
+            self.param3,
+            self.param4,
+            self.x,
+            self.y,
+            self.z,
+            self.mission_type,
         )
 
     def to_message_float(
@@ -219,8 +240,21 @@ class MissionItem:
         else:
             x, y = float(self.x), float(self.y)
         return mavlink.MAVLink_mission_item_message(
-            target_system, target_component, seq, self.frame, self.command, current, self.autocontinue,
-            self.param1, self.param2, self.param3, self.param4, x, y, self.z, self.mission_type,
+            target_system,
+            target_component,
+            seq,
+            self.frame,
+            self.command,
+            current,
+            self.autocontinue,
+            self.param1,
+            self.param2,
+            self.param3,
+            self.param4,
+            x,
+            y,
+            self.z,
+            self.mission_type,
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -493,9 +527,7 @@ class MissionManager:
         items = list(items)
         result = check_list(items, mission_type)
         if result != ACK:
-            raise MissionError(
-                f"{_TYPE_NAMES[mission_type]} list refused: {_result_name(result)}", result
-            )
+            raise MissionError(f"{_TYPE_NAMES[mission_type]} list refused: {_result_name(result)}", result)
         self._commit(mission_type, items)
 
     def clear(self, mission_type: int) -> None:
@@ -585,10 +617,17 @@ class MissionManager:
             self.counters["uploads_cancelled"] += 1
             logger.info(
                 "%s upload from %d/%d timed out after %d of %d items; previous list kept",
-                _TYPE_NAMES[up.mission_type], up.sysid, up.compid, up.next_seq, up.count,
+                _TYPE_NAMES[up.mission_type],
+                up.sysid,
+                up.compid,
+                up.next_seq,
+                up.count,
             )
-            return [self._ack_to(up.link, up.sysid, up.compid, up.mission_type,
-                                 mavlink.MAV_MISSION_OPERATION_CANCELLED)]
+            return [
+                self._ack_to(
+                    up.link, up.sysid, up.compid, up.mission_type, mavlink.MAV_MISSION_OPERATION_CANCELLED
+                )
+            ]
         if now_s - up.last_request_s >= REQUEST_RETRY_S:
             self.counters["rerequests"] += 1
             return [self._request(up, now_s)]
@@ -712,7 +751,11 @@ class MissionManager:
         self.counters["uploads_refused"] += 1
         logger.info(
             "%s upload from %d/%d refused at %s: %s; previous list kept",
-            _TYPE_NAMES[up.mission_type], up.sysid, up.compid, what, _result_name(result),
+            _TYPE_NAMES[up.mission_type],
+            up.sysid,
+            up.compid,
+            what,
+            _result_name(result),
         )
         return [self._ack_to(up.link, up.sysid, up.compid, up.mission_type, result)]
 
@@ -738,8 +781,12 @@ class MissionManager:
         if mission_type not in MISSION_TYPES:
             return [self._ack(msg, link, mission_type, mavlink.MAV_MISSION_UNSUPPORTED)]
         sysid, compid = self._sender(msg)
-        return [(link, mavlink.MAVLink_mission_count_message(sysid, compid, self.count(mission_type),
-                                                              mission_type))]
+        return [
+            (
+                link,
+                mavlink.MAVLink_mission_count_message(sysid, compid, self.count(mission_type), mission_type),
+            )
+        ]
 
     def _handle_request(self, msg: mavlink.MAVLink_message, now_s: float, link: int) -> list[Outgoing]:
         mission_type = msg.mission_type
@@ -766,8 +813,12 @@ class MissionManager:
         ):
             self._upload = None
             self.counters["uploads_cancelled"] += 1
-            logger.info("%s upload cancelled by %d/%d; previous list kept",
-                        _TYPE_NAMES[up.mission_type], sysid, compid)
+            logger.info(
+                "%s upload cancelled by %d/%d; previous list kept",
+                _TYPE_NAMES[up.mission_type],
+                sysid,
+                compid,
+            )
         return []
 
     def _handle_clear_all(self, msg: mavlink.MAVLink_message, now_s: float, link: int) -> list[Outgoing]:
