@@ -1,0 +1,149 @@
+"""``mavsail run`` as a user runs it: usage errors, SIGTERM/Ctrl-C, the tlog, the params file, --speedup."""
+
+from __future__ import annotations
+
+import signal
+import socket
+import time
+
+import pytest
+from conftest import run_cli
+from pymavlink import mavutil
+
+from mavsail.shell.paramfile import load_params_file
+
+pytestmark = pytest.mark.udp
+
+
+def _error_lines(stderr: str) -> list[str]:
+    return [line for line in stderr.splitlines() if "error:" in line]
+
+
+@pytest.mark.parametrize("flags", [
+    ["--bogus"],
+    ["--speedup", "0"],
+    ["--speedup", "nan"],
+    ["--sysid", "300"],
+    ["--home", "95,0"],
+    ["--home", "0,0"],
+    ["--out", "udpout:10.1.2.3:14550"],
+    ["--out", "udp:127.0.0.1:1"],
+])
+def test_bad_flag_exits_2_with_one_error_line(flags):
+    result = run_cli(*flags)
+    assert result.returncode == 2
+    assert len(_error_lines(result.stderr)) == 1, result.stderr
+    assert "Traceback" not in result.stderr
+
+
+@pytest.mark.parametrize("flag", ["--params", "--tlog", "--scenario"])
+def test_unusable_file_exits_2_with_one_line(tmp_path, flag):
+    result = run_cli(flag, str(tmp_path / "no-such-dir" / "file"), "--out", "udpin:127.0.0.1:0")
+    assert result.returncode == 2
+    assert result.stderr.strip().count("\n") == 0, result.stderr
+    assert result.stderr.startswith("mavsail run: error:") and flag in result.stderr
+
+
+def test_unreadable_params_file_exits_2_and_is_left_alone(tmp_path):
+    bad = tmp_path / "boat.parm"
+    bad.write_bytes(b"\xff\xfe not text")
+    result = run_cli("--params", str(bad), "--out", "udpin:127.0.0.1:0")
+    assert result.returncode == 2 and "cannot read" in result.stderr
+    assert bad.read_bytes() == b"\xff\xfe not text"
+
+
+def test_a_busy_port_exits_2(tmp_path):
+    taken = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    taken.bind(("127.0.0.1", 0))
+    try:
+        result = run_cli("--out", f"udpin:127.0.0.1:{taken.getsockname()[1]}")
+    finally:
+        taken.close()
+    assert result.returncode == 2 and "cannot open" in result.stderr
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_signal_stops_cleanly_and_the_tlog_is_readable(tmp_path, gcs, mavsail_run, sig):
+    tlog = tmp_path / "run.tlog"
+    boat = mavsail_run("--out", gcs.out_url, "--tlog", str(tlog), "--speedup", "5")
+    gcs.wait_heartbeat()
+    gcs.param_read("SYSID_THISMAV")  # something the GCS sent, so the log has both directions
+    assert gcs.recv("ATTITUDE", condition=lambda m: m.time_boot_ms > 2000) is not None
+    assert not tlog.exists()  # published when complete, never half-written
+    assert boat.stop(sig) == 0, boat.stderr
+    assert "Traceback" not in boat.stderr
+    log = mavutil.mavlink_connection(str(tlog))
+    seen = {}
+    while (m := log.recv_match()) is not None:
+        seen.setdefault((m.get_srcSystem(), m.get_type()), 0)
+        seen[(m.get_srcSystem(), m.get_type())] += 1
+    assert seen.get((1, "HEARTBEAT"), 0) >= 1 and seen.get((1, "ATTITUDE"), 0) >= 5
+    assert seen.get((255, "PARAM_REQUEST_READ"), 0) >= 1  # the GCS's side is logged too
+
+
+def test_params_file_is_created_saved_on_change_and_reloaded(tmp_path, gcs, mavsail_run):
+    params = tmp_path / "boat.parm"
+    boat = mavsail_run("--out", gcs.out_url, "--params", str(params))
+    gcs.wait_heartbeat()
+    assert params.exists()  # a missing file is created with the boat's values
+    before = load_params_file(params).values
+    assert "HDG_GP" in before and before["HDG_GP"] != pytest.approx(0.25)
+    echo = gcs.param_set("HDG_GP", 0.25)
+    assert echo is not None and echo.param_value == pytest.approx(0.25)
+    deadline = time.monotonic() + 5
+    while load_params_file(params).values.get("HDG_GP") != pytest.approx(0.25) \
+            and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert load_params_file(params).values["HDG_GP"] == pytest.approx(0.25)
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".boat.parm")] == []  # no temp files
+    assert boat.stop() == 0
+
+    again = mavsail_run("--out", gcs.out_url, "--params", str(params))
+    gcs.wait_heartbeat()
+    value = gcs.param_read("HDG_GP")
+    assert value is not None and value.param_value == pytest.approx(0.25)
+    assert again.stop() == 0
+
+
+def test_bad_params_line_is_named_and_skipped(tmp_path, gcs, mavsail_run):
+    params = tmp_path / "boat.parm"
+    params.write_text("HDG_GP 0.15\nHDG_GD banana\n")
+    boat = mavsail_run("--out", gcs.out_url, "--params", str(params))
+    gcs.wait_heartbeat()
+    boat.wait_for_line("boat.parm line 2")
+    value = gcs.param_read("HDG_GP")
+    assert value is not None and value.param_value == pytest.approx(0.15)
+    assert boat.stop() == 0
+
+
+def test_speedup_makes_simulated_time_run_faster(gcs, mavsail_run):
+    boat = mavsail_run("--out", gcs.out_url, "--speedup", "20")
+    gcs.wait_heartbeat()
+    first = gcs.recv("ATTITUDE")
+    t0 = time.monotonic()
+    time.sleep(1.0)
+    while gcs.conn.recv_match(blocking=False) is not None:  # drain what queued up while asleep
+        pass
+    last = gcs.recv("ATTITUDE")
+    wall_s = time.monotonic() - t0
+    sim_s = (last.time_boot_ms - first.time_boot_ms) / 1000.0
+    assert boat.stop() == 0
+    assert 10.0 < sim_s / wall_s < 30.0, (sim_s, wall_s)
+
+
+def test_sysid_flag_sets_the_source_system(gcs, mavsail_run):
+    boat = mavsail_run("--out", gcs.out_url, "--sysid", "42")
+    hb = gcs.wait_heartbeat()
+    assert hb.get_srcSystem() == 42 and hb.get_srcComponent() == 1
+    value = gcs.param_read("SYSID_THISMAV")
+    assert value is not None and value.param_value == 42
+    assert boat.stop() == 0
+
+
+def test_start_line_says_where_it_sends_and_how_to_connect(gcs, mavsail_run):
+    boat = mavsail_run("--out", gcs.out_url, "--out", "udpin:127.0.0.1:0")
+    line = boat.wait_for_line("sending to")
+    assert gcs.out_url in line and f"mavproxy.py --master=udpin:127.0.0.1:{gcs.port}" in line
+    listening = boat.wait_for_line("listening on udpin:127.0.0.1:")
+    assert "--master=udpout:127.0.0.1:" in listening and ":0:" not in listening
+    assert boat.stop() == 0

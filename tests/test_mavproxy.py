@@ -1,0 +1,120 @@
+"""MAVProxy (PyPI ``MAVProxy``) drives the boat through its stdin, as a person types at its prompt.
+
+The boat sends to MAVProxy (``--master=udpin:...``, MAVProxy's usual way to meet SITL) and to a pymavlink
+listener; what each typed command did is checked from the vehicle's side (its heartbeats, attitude and
+parameters), not from MAVProxy's own printout. MAVProxy runs in a temporary directory with its state
+and logs there, never in the repository.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from conftest import angle_error_deg, yaw_cw_deg
+from pymavlink import mavutil
+
+pytestmark = [pytest.mark.udp, pytest.mark.client]
+
+MAVPROXY = Path(sys.executable).with_name("mavproxy.py")
+ROVER_GUIDED = 15
+
+
+def _free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class MavProxy:
+    """A MAVProxy subprocess with a pipe for stdin and its output collected with arrival times."""
+
+    def __init__(self, port: int, cwd: Path) -> None:
+        self.proc = subprocess.Popen(
+            [sys.executable, str(MAVPROXY), f"--master=udpin:127.0.0.1:{port}", f"--state-basedir={cwd}",
+             "--source-system=250"],
+            cwd=cwd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+        self.lines: list[tuple[float, str]] = []
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            self.lines.append((time.monotonic(), line.rstrip()))
+
+    @property
+    def output(self) -> str:
+        return "\n".join(line for _, line in self.lines)
+
+    def wait_for(self, pattern: str, timeout_s: float) -> tuple[float, re.Match]:
+        deadline = time.monotonic() + timeout_s
+        regex = re.compile(pattern)
+        while time.monotonic() < deadline:
+            for t, line in list(self.lines):
+                if (m := regex.search(line)) is not None:
+                    return t, m
+            time.sleep(0.02)
+        raise AssertionError(f"MAVProxy never printed {pattern!r}; output:\n{self.output}")
+
+    def type(self, line: str) -> None:
+        assert self.proc.stdin is not None
+        self.proc.stdin.write(line + "\n")
+        self.proc.stdin.flush()
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            try:
+                assert self.proc.stdin is not None
+                self.proc.stdin.close()  # MAVProxy stops at end of input
+                self.proc.wait(10)
+            except (subprocess.TimeoutExpired, BrokenPipeError):
+                self.proc.kill()
+                self.proc.wait(5)
+        self._reader.join(5)
+
+
+def test_mavproxy_downloads_params_quickly_and_steers_the_boat(tmp_path, gcs, mavsail_run):
+    port = _free_udp_port()
+    mavproxy = MavProxy(port, tmp_path)
+    try:
+        boat = mavsail_run("--out", f"udpout:127.0.0.1:{port}", "--out", gcs.out_url,
+                           "--home", "50.78,-1.27,0,70")
+        gcs.wait_heartbeat()
+        t_online, _ = mavproxy.wait_for(r"online system 1", 15)
+        t_params, m = mavproxy.wait_for(r"Received (\d+) parameters", 10)
+        assert int(m.group(1)) > 10
+        print(f"MAVProxy: {m.group(0)} {t_params - t_online:.2f} s after online")
+        assert t_params - t_online < 3.0, f"parameter download took {t_params - t_online:.1f} s"
+
+        mavproxy.type("mode GUIDED")
+        assert gcs.recv("HEARTBEAT", 5, lambda h: h.custom_mode == ROVER_GUIDED) is not None, mavproxy.output
+        mavproxy.type("arm throttle")
+        armed = gcs.recv("HEARTBEAT", 5, lambda h: h.base_mode & mavutil.mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+        assert armed is not None, mavproxy.output
+
+        mavproxy.type("setyaw 90 10 0")  # 90 degrees, 10 deg/s, shortest way: 20 degrees from 70
+        att = gcs.recv("ATTITUDE", 12, lambda a: angle_error_deg(yaw_cw_deg(a), 90.0) < 2.0)
+        assert att is not None, "setyaw 90 did not bring the boat to 90"
+
+        mavproxy.type("param set HDG_GP 0.2")
+        deadline = time.monotonic() + 5
+        value = None
+        while time.monotonic() < deadline:
+            value = gcs.param_read("HDG_GP")
+            if value is not None and value.param_value == pytest.approx(0.2):
+                break
+            time.sleep(0.1)
+        assert value is not None and value.param_value == pytest.approx(0.2), mavproxy.output
+        assert boat.stop() == 0
+    finally:
+        mavproxy.close()
+    assert not any(Path.cwd().glob("mav.tlog*")), "MAVProxy wrote logs outside its temporary directory"
