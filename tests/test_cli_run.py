@@ -147,3 +147,50 @@ def test_start_line_says_where_it_sends_and_how_to_connect(gcs, mavsail_run):
     listening = boat.wait_for_line("listening on udpin:127.0.0.1:")
     assert "--master=udpout:127.0.0.1:" in listening and ":0:" not in listening
     assert boat.stop() == 0
+
+
+def _upload_mission(gcs, points) -> int:
+    """Upload home + waypoints with the MISSION_INT protocol; return the MISSION_ACK type."""
+    mav = mavutil.mavlink
+    items = [(0.0, 0.0)] + list(points)  # seq 0 is home, as ArduPilot keeps it
+    gcs.mav.mission_count_send(gcs.target_system, 1, len(items), mav.MAV_MISSION_TYPE_MISSION)
+    while True:
+        msg = gcs.recv(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], 5)
+        assert msg is not None, "upload stalled"
+        if msg.get_type() == "MISSION_ACK":
+            return msg.type
+        lat, lon = items[msg.seq]
+        gcs.mav.mission_item_int_send(gcs.target_system, 1, msg.seq, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                                      mav.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, 0,
+                                      int(lat * 1e7), int(lon * 1e7), 0, mav.MAV_MISSION_TYPE_MISSION)
+
+
+def _download_mission(gcs) -> list[tuple[int, int]]:
+    mav = mavutil.mavlink
+    gcs.mav.mission_request_list_send(gcs.target_system, 1, mav.MAV_MISSION_TYPE_MISSION)
+    count = gcs.recv("MISSION_COUNT", 5)
+    assert count is not None
+    out = []
+    for seq in range(count.count):
+        gcs.mav.mission_request_int_send(gcs.target_system, 1, seq, mav.MAV_MISSION_TYPE_MISSION)
+        item = gcs.recv("MISSION_ITEM_INT", 5, lambda m, s=seq: m.seq == s)
+        assert item is not None
+        out.append((item.x, item.y))
+    gcs.mav.mission_ack_send(gcs.target_system, 1, mav.MAV_MISSION_ACCEPTED, mav.MAV_MISSION_TYPE_MISSION)
+    return out
+
+
+def test_mission_survives_a_restart_with_the_params_file(tmp_path, gcs, mavsail_run):
+    params = tmp_path / "boat.parm"
+    points = [(50.781, -1.268), (50.782, -1.266), (50.780, -1.264)]
+    boat = mavsail_run("--out", gcs.out_url, "--params", str(params))
+    gcs.wait_heartbeat()
+    assert _upload_mission(gcs, points) == mavutil.mavlink.MAV_MISSION_ACCEPTED
+    assert boat.stop() == 0
+    assert (tmp_path / "boat.parm.mission.json").exists()
+
+    again = mavsail_run("--out", gcs.out_url, "--params", str(params))
+    gcs.wait_heartbeat()
+    got = _download_mission(gcs)
+    assert again.stop() == 0
+    assert got[1:] == [(int(lat * 1e7), int(lon * 1e7)) for lat, lon in points]
