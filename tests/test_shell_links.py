@@ -191,3 +191,32 @@ def test_a_busy_port_is_a_link_error(listener):
     port = listener.getsockname()[1]
     with pytest.raises(LinkError, match="cannot open"):
         open_link(f"udpin:127.0.0.1:{port}", 0)
+
+
+def test_tcpin_slow_client_loses_whole_packets_never_the_framing():
+    link = open_link("tcpin:127.0.0.1:0", 0)
+    client = socket.create_connection(("127.0.0.1", link.local_port), timeout=2.0)
+    client.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+    try:
+        _read_all(link)
+        text = mavlink2.MAVLink_statustext_message(6, b"x" * 50)
+        for _ in range(100_000):  # 6 MB: far more than the socket buffers and the backlog hold
+            link.send(text)
+        assert link.counters.tx_errors > 0  # some were dropped; none blocked the sender
+        parser = _gcs_codec()
+        client.settimeout(0.3)
+        got = []
+        while True:
+            try:
+                data = client.recv(65536)
+            except TimeoutError:
+                break
+            if not data:
+                break
+            got.extend(parser.parse_buffer(data) or [])
+            link.send(_heartbeat())  # each send also pushes the backlog as the client drains
+    finally:
+        client.close()
+        link.close()
+    types = {m.get_type() for m in got}
+    assert len(got) > 100 and types <= {"STATUSTEXT", "HEARTBEAT"}, types  # no BAD_DATA: framing intact

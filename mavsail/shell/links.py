@@ -35,6 +35,7 @@ logger = logging.getLogger(__name__)
 LINK_KINDS = ("udpout", "udpin", "tcpin")
 _MAX_DATAGRAM_BYTES = 65535
 _MAX_TCP_CLIENTS = 8
+_MAX_TCP_BACKLOG_BYTES = 256 * 1024
 
 DatagramFilter = Callable[[bytes], list[bytes]]
 
@@ -306,6 +307,9 @@ class TcpInLink(Link):
             raise LinkError(f"cannot open {address.url}: {exc.strerror or exc}") from None
         self._listener.setblocking(False)
         self._clients: dict[socket.socket, mavlink2.MAVLink] = {}
+        # bytes accepted for a client but not yet taken by its socket: only whole packets are queued,
+        # so a slow client loses packets, never the framing of the stream
+        self._backlog: dict[socket.socket, bytearray] = {}
 
     def sockets(self) -> list[socket.socket]:
         return [self._listener, *self._clients]
@@ -326,6 +330,7 @@ class TcpInLink(Link):
             client.setblocking(False)
             client.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             self._clients[client] = _new_codec(self._codec.srcSystem)
+            self._backlog[client] = bytearray()
             logger.info("link %d (%s): ground station at %s:%d", self.number, self.address.url, *peer)
             return []
         codec = self._clients.get(sock)
@@ -345,6 +350,7 @@ class TcpInLink(Link):
 
     def _drop_client(self, sock: socket.socket) -> None:
         self._clients.pop(sock, None)
+        self._backlog.pop(sock, None)
         sock.close()
         logger.info("link %d (%s): a ground station disconnected", self.number, self.address.url)
 
@@ -353,13 +359,20 @@ class TcpInLink(Link):
             self.counters.tx_no_peer += 1
             return
         for client in list(self._clients):
-            try:
-                client.sendall(datagram)
-                self.counters.tx_bytes += len(datagram)
-            except BlockingIOError:
+            backlog = self._backlog[client]
+            if len(backlog) + len(datagram) > _MAX_TCP_BACKLOG_BYTES:
                 self.counters.tx_errors += 1  # a slow client loses telemetry rather than stalling the boat
+                continue
+            backlog += datagram
+            try:
+                sent = client.send(backlog)
+            except (BlockingIOError, InterruptedError):
+                sent = 0
             except OSError:
                 self._drop_client(client)
+                continue
+            del backlog[:sent]
+            self.counters.tx_bytes += sent
 
     def close(self) -> None:
         for client in list(self._clients):
