@@ -194,3 +194,19 @@ def test_mission_survives_a_restart_with_the_params_file(tmp_path, gcs, mavsail_
     got = _download_mission(gcs)
     assert again.stop() == 0
     assert got[1:] == [(int(lat * 1e7), int(lon * 1e7)) for lat, lon in points]
+
+
+def test_tcpin_serves_a_pymavlink_tcp_client(mavsail_run):
+    boat = mavsail_run("--out", "tcpin:127.0.0.1:0")
+    line = boat.wait_for_line("listening on tcpin:127.0.0.1:")
+    port = int(line.split("tcpin:127.0.0.1:")[1].split(":")[0])
+    conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{port}", source_system=255, source_component=190)
+    try:
+        hb = conn.wait_heartbeat(timeout=10)
+        assert hb is not None and hb.get_srcSystem() == 1
+        conn.mav.param_request_read_send(1, 1, b"HDG_GD", -1)
+        value = conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=5)
+        assert value is not None and value.param_id == "HDG_GD"
+    finally:
+        conn.close()
+    assert boat.stop() == 0

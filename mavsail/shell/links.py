@@ -270,6 +270,9 @@ class UdpLink(Link):
                 logger.debug("link %d: receive error %s", self.number, exc)
                 return messages
             self.counters.rx_datagrams += 1
+            if self.counters.rx_datagrams == 1 and self.address.kind == "udpout":
+                logger.info("link %d (%s): a ground station answers from %s:%d",
+                            self.number, self.address.url, *sender)
             if self.address.kind == "udpin" and sender != self._peer:
                 if not _is_loopback(sender[0]):
                     continue
