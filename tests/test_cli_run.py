@@ -210,3 +210,34 @@ def test_tcpin_serves_a_pymavlink_tcp_client(mavsail_run):
     finally:
         conn.close()
     assert boat.stop() == 0
+
+
+def test_no_flags_means_udpout_to_qgroundcontrols_port():
+    import argparse
+
+    from mavsail.shell import run
+
+    parser = argparse.ArgumentParser()
+    run.add_arguments(parser)
+    boat, lines = run.build_boat(parser.parse_args([]))  # opens an ephemeral socket, sends nothing yet
+    try:
+        assert [link.address.url for link in boat.links] == ["udpout:127.0.0.1:14550"]
+        assert any("mavproxy.py --master=udpin:127.0.0.1:14550" in line for line in lines)
+        assert boat.vehicle.sysid == 1
+    finally:
+        boat.close()
+
+
+def test_a_failing_params_save_is_logged_and_the_boat_keeps_going(tmp_path, gcs, mavsail_run):
+    folder = tmp_path / "params"
+    folder.mkdir()
+    params = folder / "boat.parm"
+    boat = mavsail_run("--out", gcs.out_url, "--params", str(params))
+    gcs.wait_heartbeat()
+    params.unlink()
+    folder.rmdir()  # the directory vanishes under the running boat
+    gcs.param_set("HDG_GP", 0.12)
+    boat.wait_for_line("could not save")
+    value = gcs.param_read("HDG_GP")
+    assert value is not None and value.param_value == pytest.approx(0.12)
+    assert boat.stop() == 0

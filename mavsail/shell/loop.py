@@ -67,6 +67,7 @@ class Boat:
     _mission_saved: Any = field(default=None, repr=False)
     _last_save_wall_s: float = field(default=-1e9, repr=False)
     _sysid: int = field(default=-1, repr=False)
+    _last_save_error: str = field(default="", repr=False)
 
     def __post_init__(self) -> None:
         self._by_number = {link.number: link for link in self.links}
@@ -106,18 +107,23 @@ class Boat:
         if not force and wall_now_s - self._last_save_wall_s < self.save_interval_wall_s:
             return
         self._last_save_wall_s = wall_now_s
-        if self.params_path is not None:
-            version = self.vehicle.params_version
-            if version != self._params_version_saved:
-                save_params_file(self.params_path, self.vehicle.param_values())
-                self._params_version_saved = version
-                logger.debug("parameters saved to %s", self.params_path)
-        if self.mission_path is not None and hasattr(self.vehicle, "mission_state"):
-            state = self.vehicle.mission_state()
-            if state != self._mission_saved:
-                if self._mission_saved is not None or force or state:
+        try:
+            if self.params_path is not None:
+                version = self.vehicle.params_version
+                if version != self._params_version_saved:
+                    save_params_file(self.params_path, self.vehicle.param_values())
+                    self._params_version_saved = version
+                    logger.debug("parameters saved to %s", self.params_path)
+            if self.mission_path is not None and hasattr(self.vehicle, "mission_state"):
+                state = self.vehicle.mission_state()
+                if state != self._mission_saved:
                     save_state_file(self.mission_path, state)
-                self._mission_saved = state
+                    self._mission_saved = state
+        except (OSError, ValueError) as exc:
+            # a full disk or a vanished directory must not sink the boat; say so once per kind of failure
+            if str(exc) != self._last_save_error:
+                logger.error("could not save: %s (the boat keeps going; will retry)", exc)
+                self._last_save_error = str(exc)
 
     def close(self) -> None:
         """Save files one last time, publish the tlog and close the links."""
