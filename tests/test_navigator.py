@@ -459,3 +459,56 @@ def test_nav_params_refuse_bad_values(field: str, value: object) -> None:
     with pytest.raises(NavigatorError):
         nav.set_params({"wp_radius_m": 3.0})  # type: ignore[arg-type]
     assert nav.params == NavParams()
+
+
+def test_navigator_follows_the_mission_manager_and_its_events_become_messages() -> None:
+    """The phase-2 seam: uploads through the manager reach the navigator; its events come out as MAVLink."""
+    gcs = M.MAVLink(None, srcSystem=255, srcComponent=190)
+    rx = M.MAVLink(None, srcSystem=1, srcComponent=1)
+    tx = M.MAVLink(None, srcSystem=1, srcComponent=1)
+    gcs_rx = M.MAVLink(None, srcSystem=255, srcComponent=190)
+    manager = MissionManager()
+    manager.set_home(*HOME)
+    nav = Navigator(PLANE)
+    manager.on_set_current = nav.set_current
+    assert nav.sync(manager)  # home
+    assert not nav.sync(manager)
+
+    def to_vehicle(msg, now_s):
+        (decoded,) = rx.parse_buffer(msg.pack(gcs))
+        return [gcs_rx.parse_buffer(m.pack(tx))[0] for _, m in manager.handle(decoded, now_s, 0)]
+
+    square = [it.to_message_int(seq, 1, 1) for seq, it in enumerate(SQUARE)]
+    replies = to_vehicle(M.MAVLink_mission_count_message(1, 1, len(square), 0), 0.0)
+    while replies[0].get_type() == "MISSION_REQUEST_INT":
+        replies = to_vehicle(square[replies[0].seq], 0.0)
+    assert replies[0].type == M.MAV_MISSION_ACCEPTED
+    fence = [item(50, 50, 5004, 10.0, mission_type=1).to_message_int(0, 1, 1)]
+    replies = to_vehicle(M.MAVLink_mission_count_message(1, 1, 1, 1), 0.0)
+    assert to_vehicle(fence[0], 0.0)[0].type == M.MAV_MISSION_ACCEPTED
+    assert nav.sync(manager) and nav.mission_count == 5 and nav.has_fence
+
+    boat = SimBoat(nav)
+    assert nav.start_mission(0.0, boat.pose)
+    sent = []
+    boat.run(60.0, until=lambda out: 1 in out.reached)
+    for out in boat.outputs:
+        sent += [
+            gcs_rx.parse_buffer(m.pack(tx))[0] for _, m in manager.event_messages(out, nav.mission_state)
+        ]
+    assert [(m.get_type(), m.seq) for m in sent] == [
+        ("MISSION_CURRENT", 1),
+        ("MISSION_ITEM_REACHED", 1),
+        ("MISSION_CURRENT", 2),
+    ]
+    assert sent[0].total == 4 and sent[0].mission_state == MISSION_STATE_ACTIVE
+    # MISSION_SET_CURRENT from the ground station: the navigator sails to item 4 from where it is
+    (cur,) = to_vehicle(M.MAVLink_mission_set_current_message(1, 1, 4), boat.t_s)
+    assert cur.seq == 4
+    out = nav.update(boat.t_s, boat.pose)
+    assert out.current_seq == 4 and nav.target_ne == pytest.approx((0.0, 0.0), abs=0.01)
+    nav.sync(manager)
+    assert manager.current_seq == 4 and nav.last_output is out
+    # an out-of-range seq is refused by the navigator's hook and changes nothing
+    (warn,) = to_vehicle(M.MAVLink_mission_set_current_message(1, 1, 9), boat.t_s)
+    assert warn.get_type() == "STATUSTEXT" and nav.current_seq == 4

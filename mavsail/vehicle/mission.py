@@ -844,6 +844,26 @@ class MissionManager:
             return [(link, warning)]
         return [(None, self.mission_current_message())]
 
+    def event_messages(self, nav_output: Any, mission_state: int = 0) -> list[Outgoing]:
+        """Build the messages for a navigator's events, all to every link (None).
+
+        MISSION_ITEM_REACHED for each reached seq, MISSION_CURRENT when the current item changed, STATUSTEXT
+        for each text (cut to 50 characters).
+
+        ``nav_output`` is a :class:`mavsail.vehicle.navigator.NavOutput` (``reached``, ``current_seq``,
+        ``statustexts``); ``mission_state`` goes into MISSION_CURRENT (``Navigator.mission_state``).
+        """
+        out: list[Outgoing] = []
+        for seq in nav_output.reached:
+            out.append((None, mavlink.MAVLink_mission_item_reached_message(seq)))
+        if nav_output.current_seq is not None:
+            self.current_seq = nav_output.current_seq
+            out.append((None, self.mission_current_message(mission_state)))
+        for severity, text in nav_output.statustexts:
+            raw = text.encode("ascii", errors="replace")[:50]
+            out.append((None, mavlink.MAVLink_statustext_message(severity, raw, 0, 0)))
+        return out
+
     def mission_current_message(self, mission_state: int = 0) -> mavlink.MAVLink_mission_current_message:
         """A MISSION_CURRENT for the current item (``total`` = mission items excluding home)."""
         total = max(0, self.count(MISSION_TYPE_MISSION) - 1)

@@ -42,7 +42,11 @@ from mavsail.geo import LocalTangentPlane, bearing_cw_deg
 from mavsail.vehicle.mission import (
     FENCE_CIRCLE_COMMANDS,
     FENCE_VERTEX_COMMANDS,
+    MISSION_TYPE_FENCE,
+    MISSION_TYPE_MISSION,
+    MISSION_TYPE_RALLY,
     MissionItem,
+    MissionManager,
 )
 
 # MAV_CMD numbers (the navigator needs no pymavlink; these are MAVLink's common.xml values)
@@ -166,8 +170,7 @@ class Pose(NamedTuple):
     speed_m_s: float
 
 
-@dataclass(frozen=True, slots=True)
-class NavOutput:
+class NavOutput(NamedTuple):
     """What one :meth:`Navigator.update` asks of the vehicle.
 
     ``heading_cw_deg`` is the heading set point to steer (None: the navigator is idle, keep whatever the
@@ -261,8 +264,48 @@ class Navigator:
         self._speed_m_s: float | None = None
         self._restart_here = False
         self._events = _Events()
+        self._synced_versions: dict[int, int | None] = {
+            MISSION_TYPE_MISSION: None,
+            MISSION_TYPE_FENCE: None,
+            MISSION_TYPE_RALLY: None,
+        }
+        self._synced_home: tuple[float, float] | None = None
+        self.last_output = NavOutput(None, None, 0.0, 0.0, 0.0, 0.0)
 
     # ------------------------------------------------------------------ inputs
+    def sync(self, manager: MissionManager) -> bool:
+        """Take what changed in a :class:`MissionManager`: mission, fence, rally lists and home.
+
+        Cheap when nothing changed (three integer compares): call it before every :meth:`update`. It also
+        writes the navigator's current item back to ``manager.current_seq``, so the manager's
+        MISSION_CURRENT and download ``current`` flag agree with what is being sailed. Returns True if a
+        list or home was reloaded.
+        """
+        changed = False
+        versions = self._synced_versions
+        v = manager.version(MISSION_TYPE_MISSION)
+        if versions[MISSION_TYPE_MISSION] != v:
+            versions[MISSION_TYPE_MISSION] = v
+            self.set_mission(manager.items(MISSION_TYPE_MISSION), v)
+            changed = True
+        v = manager.version(MISSION_TYPE_FENCE)
+        if versions[MISSION_TYPE_FENCE] != v:
+            versions[MISSION_TYPE_FENCE] = v
+            self.set_fence(manager.items(MISSION_TYPE_FENCE))
+            changed = True
+        v = manager.version(MISSION_TYPE_RALLY)
+        if versions[MISSION_TYPE_RALLY] != v:
+            versions[MISSION_TYPE_RALLY] = v
+            self.set_rally(manager.items(MISSION_TYPE_RALLY))
+            changed = True
+        home = manager.home
+        if home is not None and home[:2] != self._synced_home:
+            self._synced_home = home[:2]
+            self.set_home(home[0], home[1])
+            changed = True
+        manager.current_seq = self.current_seq
+        return changed
+
     def set_params(self, params: NavParams) -> None:
         """Use new parameters from the next update on (acceptance radius, loiter radius, lookahead ...)."""
         if not isinstance(params, NavParams):
@@ -282,7 +325,7 @@ class Navigator:
         """Load the mission list (seq 0 = home): ``manager.items(0)`` whenever ``manager.version(0)`` changes.
 
         While AUTO is running, execution continues at the same seq if it still exists (else at item 1),
-        sailing from where the boat is.
+        sailing from where the boat is; otherwise the next AUTO starts at item 1.
         """
         items = tuple(items)
         item_ne: list[tuple[float, float] | None] = []
@@ -302,11 +345,13 @@ class Navigator:
                 self._events.texts.append((SEVERITY_WARNING, "Mission cleared"))
                 self._finish_mission()
             return
-        if self.current_seq >= len(items):
-            self.current_seq = 0
         if self.activity == "mission":
+            if self.current_seq >= len(items):
+                self.current_seq = 1
             self._restart_here = True
         else:
+            # a new mission starts from its first item when AUTO is next entered
+            self.current_seq = 0
             self._mission_state = MISSION_STATE_NOT_STARTED
 
     def set_fence(self, items: Sequence[MissionItem]) -> None:
@@ -528,7 +573,7 @@ class Navigator:
         self._check_fence(pose)
         if ev.reached or ev.current_seq is not None or ev.texts or ev.mode_request is not None:
             self._events = _Events()
-            return NavOutput(
+            out = NavOutput(
                 heading,
                 self._speed_m_s,
                 nav_bearing,
@@ -540,7 +585,10 @@ class Navigator:
                 tuple(ev.texts),
                 ev.mode_request,
             )
-        return NavOutput(heading, self._speed_m_s, nav_bearing, target_bearing, wp_dist, xtrack)
+        else:
+            out = NavOutput(heading, self._speed_m_s, nav_bearing, target_bearing, wp_dist, xtrack)
+        self.last_output = out
+        return out
 
     # ------------------------------------------------------------------ internals
     def _steer(self, task: _Task, now_s: float, pose: Pose) -> tuple[float | None, float, float, float]:
