@@ -122,3 +122,17 @@ def test_state_file_round_trip_and_corruption(tmp_path):
     path.write_text("{not json")
     with pytest.raises(ParamsFileError):
         load_state_file(path)
+
+
+def test_mavproxy_param_load_reads_our_file(tmp_path, capsys):
+    from pymavlink import mavparm  # what MAVProxy's `param load` / `param save` use
+
+    path = tmp_path / "boat.parm"
+    values = {"HDG_GP": 0.2, "HDG_GD": 0.3, "SYSID_THISMAV": 1.0, "RUD_LIM": 35.0}
+    save_params_file(path, values)
+    theirs = mavparm.MAVParmDict()
+    assert theirs.load(str(path)) is True
+    assert "Invalid line" not in capsys.readouterr().out
+    assert {k: pytest.approx(v) for k, v in theirs.items()} == values
+    theirs.save(str(tmp_path / "saved.parm"))  # and what MAVProxy saves, we read
+    assert load_params_file(tmp_path / "saved.parm").values == pytest.approx(values)
