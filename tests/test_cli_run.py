@@ -241,3 +241,24 @@ def test_a_failing_params_save_is_logged_and_the_boat_keeps_going(tmp_path, gcs,
     value = gcs.param_read("HDG_GP")
     assert value is not None and value.param_value == pytest.approx(0.12)
     assert boat.stop() == 0
+
+
+def test_signing_passphrase_signs_and_ignores_an_unsigned_ground_station(gcs, mavsail_run):
+    import hashlib
+
+    from conftest import Gcs
+
+    gcs.conn.setup_signing(hashlib.sha256(b"sea breeze").digest(), sign_outgoing=True)
+    stranger = Gcs()  # no key
+    try:
+        boat = mavsail_run("--out", gcs.out_url, "--out", stranger.out_url,
+                           "--signing-passphrase", "sea breeze")
+        hb = gcs.wait_heartbeat()
+        assert hb._signed  # pymavlink marks a packet that carried a (verified) signature
+        value = gcs.param_read("HDG_GP")
+        assert value is not None  # the signed station is answered
+        stranger.wait_heartbeat()
+        assert stranger.param_read("HDG_GP", timeout_s=1.5) is None  # the unsigned one is not
+        assert boat.stop() == 0
+    finally:
+        stranger.close()

@@ -220,3 +220,40 @@ def test_tcpin_slow_client_loses_whole_packets_never_the_framing():
         link.close()
     types = {m.get_type() for m in got}
     assert len(got) > 100 and types <= {"STATUSTEXT", "HEARTBEAT"}, types  # no BAD_DATA: framing intact
+
+
+def test_signing_signs_output_and_drops_unsigned_input_except_radio_status(listener):
+    from mavsail.shell.links import signing_key_from_passphrase
+
+    key = signing_key_from_passphrase("sailing")
+    link = open_link("udpin:127.0.0.1:0", 2)
+    link.set_signing_key(key, now_unix_s=1_700_000_000.0)
+    signed_gcs = _gcs_codec()
+    signed_gcs.signing.secret_key = key
+    signed_gcs.signing.sign_outgoing = True
+    signed_gcs.signing.timestamp = link._codec.signing.timestamp
+    unsigned_gcs = _gcs_codec()
+    target = ("127.0.0.1", link.local_port)
+    try:
+        listener.sendto(mavlink2.MAVLink_param_request_list_message(1, 1).pack(unsigned_gcs), target)
+        listener.sendto(mavlink2.MAVLink_radio_status_message(1, 2, 3, 4, 5, 6, 7).pack(unsigned_gcs), target)
+        listener.sendto(mavlink2.MAVLink_param_request_read_message(1, 1, b"A", -1).pack(signed_gcs), target)
+        msgs = []
+        for _ in range(10):
+            msgs.extend(_read_all(link, 0.5))
+            if link.counters.rx_datagrams >= 3:
+                break
+        link.send(_heartbeat())
+        raw = listener.recv(1000)
+    finally:
+        link.close()
+    assert [m.get_type() for m in msgs] == ["RADIO_STATUS", "PARAM_REQUEST_READ"]
+    assert link.counters.rx_bad_signature == 1 and link.counters.rx_malformed == 0
+    assert raw[2] & mavlink2.MAVLINK_IFLAG_SIGNED
+    verifier = _gcs_codec()
+    verifier.signing.secret_key = key
+    assert verifier.parse_buffer(raw)[0].get_type() == "HEARTBEAT"  # a good signature (else BAD_DATA)
+    wrong = _gcs_codec()
+    wrong.signing.secret_key = signing_key_from_passphrase("other")
+    wrong.robust_parsing = True
+    assert wrong.parse_buffer(raw)[0].get_type() == "BAD_DATA"

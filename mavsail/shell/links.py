@@ -14,6 +14,9 @@ Link URLs use pymavlink's spellings:
 
 This project never talks off the machine: any host that is not a loopback address is refused.
 
+MAVLink 2 signing (``set_signing_key``): every packet sent is signed, and unsigned or badly signed packets
+are dropped and counted (``rx_bad_signature``), except RADIO_STATUS, which ArduPilot accepts unsigned.
+
 The seam for a poor radio: each link passes every outgoing and incoming datagram through
 ``outbound_filter`` / ``inbound_filter`` (``bytes -> list[bytes]``), identity by default, so that loss,
 duplication, corruption or delay can be injected per direction without touching the protocol.
@@ -22,6 +25,7 @@ duplication, corruption or delay can be injected per direction without touching 
 from __future__ import annotations
 
 import errno
+import hashlib
 import ipaddress
 import logging
 import socket
@@ -38,6 +42,21 @@ _MAX_TCP_CLIENTS = 8
 _MAX_TCP_BACKLOG_BYTES = 256 * 1024
 
 DatagramFilter = Callable[[bytes], list[bytes]]
+
+#: MAVLink signing timestamps count 10 microsecond units from 2015-01-01T00:00:00Z
+SIGNING_EPOCH_UNIX_S = 1_420_070_400
+SIGNING_KEY_BYTES = 32
+
+
+def signing_key_from_passphrase(passphrase: str) -> bytes:
+    """The 32-byte signing key of a passphrase: its SHA-256, as MAVProxy's ``signing setup`` makes it."""
+    if not passphrase:
+        raise ValueError("the signing passphrase must not be empty")
+    return hashlib.sha256(passphrase.encode("utf-8")).digest()
+
+
+def _allow_unsigned(codec: mavlink2.MAVLink, msg_id: int) -> bool:
+    return msg_id == mavlink2.MAVLINK_MSG_ID_RADIO_STATUS
 
 
 class LinkError(ValueError):
@@ -107,6 +126,7 @@ class LinkCounters:
     rx_messages: int = 0
     rx_malformed: int = 0
     rx_unknown: int = 0
+    rx_bad_signature: int = 0
     tx_messages: int = 0
     tx_bytes: int = 0
     tx_no_peer: int = 0
@@ -122,6 +142,15 @@ def _new_codec(src_system: int) -> mavlink2.MAVLink:
     codec = mavlink2.MAVLink(None, srcSystem=src_system, srcComponent=1)
     codec.robust_parsing = True
     return codec
+
+
+def _apply_signing(codec: mavlink2.MAVLink, key: bytes | None, link_number: int, now_unix_s: float) -> None:
+    signing = codec.signing
+    signing.secret_key = key
+    signing.sign_outgoing = key is not None
+    signing.allow_unsigned_callback = _allow_unsigned if key is not None else None
+    signing.link_id = link_number % 256
+    signing.timestamp = max(signing.timestamp, int((now_unix_s - SIGNING_EPOCH_UNIX_S) * 1e5))
 
 
 def _reset_parser(codec: mavlink2.MAVLink) -> None:
@@ -151,6 +180,26 @@ class Link:
         self.outbound_filter: DatagramFilter = _identity
         self.inbound_filter: DatagramFilter = _identity
         self._codec = _new_codec(src_system)
+        self._signing_key: bytes | None = None
+
+    @property
+    def signing_key(self) -> bytes | None:
+        """The MAVLink 2 signing key in use, or None when the link does not sign."""
+        return self._signing_key
+
+    def set_signing_key(self, key: bytes | None, now_unix_s: float) -> None:
+        """Sign all sent from now on with ``key`` (32 bytes) and drop unsigned input; None stops signing.
+
+        ``now_unix_s`` seeds the signing timestamp (receivers refuse a new stream more than a minute old).
+        """
+        if key is not None and len(key) != SIGNING_KEY_BYTES:
+            raise ValueError(f"a signing key is {SIGNING_KEY_BYTES} bytes, got {len(key)}")
+        self._signing_key = key
+        for codec in self._codecs():
+            _apply_signing(codec, key, self.number, now_unix_s)
+
+    def _codecs(self) -> list[mavlink2.MAVLink]:
+        return [self._codec]
 
     # -- what the loop uses -----------------------------------------------------------------------------
     def sockets(self) -> list[socket.socket]:
@@ -208,7 +257,10 @@ class Link:
                 _reset_parser(codec)
             for msg in decoded:
                 if isinstance(msg, mavlink2.MAVLink_bad_data):
-                    bad = True
+                    if msg.reason == "Invalid signature":
+                        self.counters.rx_bad_signature += 1
+                    else:
+                        bad = True
                     continue
                 if isinstance(msg, mavlink2.MAVLink_unknown):
                     # an id outside the dialect: its CRC cannot be checked, so nothing in it is trusted
@@ -332,7 +384,11 @@ class TcpInLink(Link):
                 return []
             client.setblocking(False)
             client.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            self._clients[client] = _new_codec(self._codec.srcSystem)
+            codec = _new_codec(self._codec.srcSystem)
+            if self._signing_key is not None:
+                _apply_signing(codec, self._signing_key, self.number, self._codec.signing.timestamp / 1e5
+                               + SIGNING_EPOCH_UNIX_S)
+            self._clients[client] = codec
             self._backlog[client] = bytearray()
             logger.info("link %d (%s): ground station at %s:%d", self.number, self.address.url, *peer)
             return []
@@ -350,6 +406,9 @@ class TcpInLink(Link):
             return []
         self.counters.rx_datagrams += 1
         return self._parse(codec, data, whole_datagram=False)
+
+    def _codecs(self) -> list[mavlink2.MAVLink]:
+        return [self._codec, *self._clients.values()]
 
     def _drop_client(self, sock: socket.socket) -> None:
         self._clients.pop(sock, None)

@@ -53,6 +53,8 @@ class Boat:
     ``params_path``: saved (atomically) whenever ``vehicle.params_version`` changes, at most every
     ``save_interval_wall_s`` and once more on close. ``mission_path``: ``vehicle.mission_state()`` saved
     when it changes (checked every ``save_interval_wall_s``). ``tlog``: every packet in and out.
+    ``signing_key``: MAVLink 2 signing on every link (32 bytes); a vehicle exposing a ``signing_key``
+    attribute (set by SETUP_SIGNING) overrides it whenever that is not None.
     """
 
     vehicle: Any
@@ -61,6 +63,7 @@ class Boat:
     params_path: Path | None = None
     mission_path: Path | None = None
     save_interval_wall_s: float = 0.25
+    signing_key: bytes | None = None
     vehicle_errors: int = 0
     unknown_link_messages: int = 0
     _params_version_saved: int = field(default=-1, repr=False)
@@ -68,6 +71,7 @@ class Boat:
     _last_save_wall_s: float = field(default=-1e9, repr=False)
     _sysid: int = field(default=-1, repr=False)
     _last_save_error: str = field(default="", repr=False)
+    _signing_key_applied: bytes | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         self._by_number = {link.number: link for link in self.links}
@@ -82,6 +86,12 @@ class Boat:
             for link in self.links:
                 link.set_src_system(sysid)
             self._sysid = sysid
+        key = getattr(self.vehicle, "signing_key", None) or self.signing_key
+        if key != self._signing_key_applied:
+            for link in self.links:
+                link.set_signing_key(key, time.time())
+            self._signing_key_applied = key
+            logger.info("MAVLink signing %s", "on: unsigned packets are dropped" if key else "off")
 
     def send(self, outgoing: Sequence[tuple[int | None, Any]], now_s: float) -> int:
         """Pack and send each ``(link number or None, message)``; log each once; return the count."""

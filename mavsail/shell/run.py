@@ -20,7 +20,14 @@ from pathlib import Path
 from typing import Any
 
 from mavsail.shell.clock import SpeedupClock
-from mavsail.shell.links import Link, LinkAddress, LinkError, open_link, parse_link_url
+from mavsail.shell.links import (
+    Link,
+    LinkAddress,
+    LinkError,
+    open_link,
+    parse_link_url,
+    signing_key_from_passphrase,
+)
 from mavsail.shell.loop import Boat, LiveLoop
 from mavsail.shell.paramfile import (
     ParamsFileError,
@@ -131,6 +138,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="load parameters from FILE (NAME VALUE lines), save them there on every change")
     parser.add_argument("--tlog", type=Path, default=None, metavar="FILE",
                         help="write a MAVLink telemetry log of both directions (mavlogdump.py, MAVExplorer)")
+    parser.add_argument("--signing-passphrase", default=None, metavar="TEXT",
+                        help="sign MAVLink 2 with the key of TEXT (as MAVProxy's `signing setup TEXT`) "
+                             "and drop unsigned packets")
     parser.add_argument("--seed", type=int, default=0, help="random seed for noise and gusts (default 0)")
     parser.add_argument("--log-level", default="INFO", type=str.upper,
                         choices=["DEBUG", "INFO", "WARNING", "ERROR"], help="logging level (default INFO)")
@@ -179,6 +189,12 @@ def build_boat(args: argparse.Namespace) -> tuple[Boat, list[str]]:
     home = args.home or Home(*DEFAULT_HOME)
     addresses: list[LinkAddress] = args.out or [parse_link_url(DEFAULT_OUT)]
     model = _load_model(args.scenario)
+    signing_key = None
+    if getattr(args, "signing_passphrase", None) is not None:
+        try:
+            signing_key = signing_key_from_passphrase(args.signing_passphrase)
+        except ValueError as exc:
+            raise UsageError(f"--signing-passphrase: {exc}") from None
 
     initial_params: dict[str, float] = {}
     initial_mission = None
@@ -242,7 +258,8 @@ def build_boat(args: argparse.Namespace) -> tuple[Boat, list[str]]:
             tlog.close()
         raise
 
-    boat = Boat(vehicle=vehicle, links=links, tlog=tlog, params_path=args.params, mission_path=mission_path)
+    boat = Boat(vehicle=vehicle, links=links, tlog=tlog, params_path=args.params, mission_path=mission_path,
+                signing_key=signing_key)
     lines = [f"boat sysid {vehicle.sysid} at {home.lat_deg:.5f},{home.lon_deg:.5f} heading "
              f"{home.heading_cw_deg:g}; speedup {args.speedup:g}"]
     lines += [_connect_hint(address, link) for address, link in zip(addresses, links, strict=True)]
