@@ -1,0 +1,72 @@
+"""MAVSDK's MissionRaw plugin (PyPI ``mavsdk`` 4.x) uploads, downloads and sets the current item over UDP."""
+
+from __future__ import annotations
+
+import socket
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = [pytest.mark.udp, pytest.mark.client]
+
+mavsdk = pytest.importorskip("mavsdk")
+from mavsdk import ComponentType, Configuration, Mavsdk  # noqa: E402
+from mavsdk.plugins.mission_raw import MissionItem, MissionRaw  # noqa: E402
+
+MISSIONS = Path(__file__).resolve().parent.parent / "sim" / "missions"
+
+
+def _free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_mavsdk_mission_raw_round_trip(gcs, mavsail_run) -> None:
+    port = _free_udp_port()
+    sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    try:
+        sdk.add_any_connection(f"udpin://127.0.0.1:{port}")
+        boat = mavsail_run(
+            "--out", f"udpout:127.0.0.1:{port}", "--out", gcs.out_url, "--home", "50.7850,-1.2850,0,0"
+        )
+        system = sdk.first_autopilot(15.0)
+        assert system is not None, "MAVSDK found no autopilot"
+        mission = MissionRaw(system)
+        # MAVSDK reads the QGC WPL 110 (Mission Planner) file itself
+        items = mission.import_mission_planner_mission(str(MISSIONS / "square.waypoints")).mission_items
+        t0 = time.monotonic()
+        mission.upload_mission(items)
+        got = mission.download_mission()
+        print(f"MAVSDK MissionRaw: {len(items)} items up and down in {time.monotonic() - t0:.3f} s")
+        assert len(got) == len(items)
+        for a, b in zip(items[1:], got[1:], strict=True):
+            assert (b.seq, b.command, b.x, b.y) == (a.seq, a.command, a.x, a.y)
+        # seq 0 is the boat's home, whatever was uploaded there
+        assert (got[0].x, got[0].y) == (507_850_000, -12_850_000)
+
+        gcs.wait_heartbeat()
+        mission.set_current_mission_item(3)
+        current = gcs.recv("MISSION_CURRENT", 5.0, lambda m: m.seq == 3)
+        assert current is not None
+
+        corners = [
+            (507_841_011, -12_864_180),
+            (507_876_968, -12_864_180),
+            (507_876_968, -12_807_460),
+            (507_841_011, -12_807_460),
+        ]
+        fence = [
+            MissionItem(i, 5, 5001, 0, 1, 4.0, 0.0, 0.0, 0.0, x, y, 0.0, 1)
+            for i, (x, y) in enumerate(corners)
+        ]
+        mission.upload_geofence(fence)
+        back = mission.download_geofence()
+        assert [(f.command, f.x, f.y) for f in back] == [(5001, x, y) for x, y in corners]
+
+        mission.clear_mission()
+        assert len(mission.download_mission()) == 1  # only home remains
+        assert boat.stop() == 0
+    finally:
+        sdk.destroy()
