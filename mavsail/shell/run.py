@@ -260,10 +260,10 @@ def build_boat(args: argparse.Namespace) -> tuple[Boat, list[str]]:
 
     boat = Boat(vehicle=vehicle, links=links, tlog=tlog, params_path=args.params, mission_path=mission_path,
                 signing_key=signing_key)
+    hints = [_connect_hint(address, link) for address, link in zip(addresses, links, strict=True)]
+    speed = f", speedup {args.speedup:g}x" if args.speedup != 1.0 else ""
     lines = [f"boat sysid {vehicle.sysid} at {home.lat_deg:.5f},{home.lon_deg:.5f} heading "
-             f"{home.heading_cw_deg:g}; speedup {args.speedup:g}"]
-    lines += [_connect_hint(address, link) for address, link in zip(addresses, links, strict=True)]
-    lines += notes
+             f"{home.heading_cw_deg:g}{speed}; {hints[0]}", *hints[1:], *notes]
     if tlog is not None:
         lines.append(f"tlog: {args.tlog}")
     return boat, lines
