@@ -1,0 +1,595 @@
+"""Many boats at once: the stepper's scheme on numpy arrays, for sweeps of gains, latency, speed, wind.
+
+:class:`BatchYawStepper` runs the same fixed-step scheme as :class:`~mavsail.model.stepper.YawStepper`
+(RK4 whose stages share the lagged inputs, cubic Hermite delay line with left and right derivatives),
+one column per boat, with every per-step operation done in place on preallocated arrays. With one
+latency for all boats the delay line is read as whole rows (fast); with a latency per boat it is read by
+gathering (2-4x slower). A boat in the batch follows the same trajectory as a ``YawStepper`` with the
+same parameters to rounding error (``tests/test_model_batch.py``); only the noise draws differ in order.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from mavsail.model.params import Boat, ParameterError, YawModel
+from mavsail.model.stepper import _INT_TOL
+
+__all__ = [
+    "BatchMetrics",
+    "BatchResult",
+    "BatchYawStepper",
+    "SWEEPABLE_FIELDS",
+    "batch_step_metrics",
+    "simulate_batch",
+]
+
+_DEG = math.pi / 180.0
+_BOAT_FIELDS = tuple(f.name for f in dataclasses.fields(Boat))
+_ENV_FIELDS = ("wind_speed_m_s",)
+_CONTROLLER_FIELDS = ("gp", "gd", "limit_deg", "noise_std_deg", "latency_s")
+#: Parameters that may differ from boat to boat in a batch.
+SWEEPABLE_FIELDS = _BOAT_FIELDS + _ENV_FIELDS + _CONTROLLER_FIELDS
+
+
+def _check_overrides(model: YawModel, n_boats: int, overrides: Mapping[str, object]) -> dict[str, np.ndarray]:
+    """Per-boat arrays for each override, validated by the dataclasses' own rules at their extremes."""
+    out: dict[str, np.ndarray] = {}
+    for name, value in overrides.items():
+        if name not in SWEEPABLE_FIELDS:
+            raise ParameterError(f"cannot sweep {name!r}; sweepable fields: {', '.join(SWEEPABLE_FIELDS)}")
+        arr = np.asarray(value, dtype=float)
+        if arr.ndim == 0:
+            arr = np.full(n_boats, float(arr))
+        if arr.shape != (n_boats,):
+            raise ParameterError(f"{name} must be a scalar or have shape ({n_boats},), got shape {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            bad = arr[~np.isfinite(arr)][0]
+            raise ParameterError(f"{name} must be finite for every boat, got {bad!r}")
+        for extreme in (float(arr.min()), float(arr.max())):
+            if name in _BOAT_FIELDS:
+                dataclasses.replace(model.boat, **{name: extreme})
+            elif name in _ENV_FIELDS:
+                dataclasses.replace(model.env, **{name: extreme})
+            else:
+                dataclasses.replace(model.controller, **{name: extreme})
+        out[name] = arr.copy()
+    return out
+
+
+class BatchYawStepper:
+    """Step ``n_boats`` boats of one model, some parameters swept per boat, as numpy arrays.
+
+    Parameters
+    ----------
+    model : YawModel
+        The shared model; ``limit_mode``, ``delay_mode``, ``noise_hold_s`` and ``sail_drag`` are common.
+    dt_s : float
+        Fixed step, s. Every boat's latency must be 0 (then all of them) or >= ``dt_s``.
+    n_boats : int
+        Number of boats (columns).
+    y1_wfn_deg : float or array
+        Initial headings (degrees west of north); the history is y1 = initial, rate = 0.
+    overrides : mapping, optional
+        Per-boat values (arrays of shape ``(n_boats,)`` or scalars) for any of :data:`SWEEPABLE_FIELDS`.
+    rng : numpy.random.Generator, optional
+        Noise source (one draw per boat per hold interval).
+    """
+
+    def __init__(
+        self,
+        model: YawModel,
+        dt_s: float,
+        n_boats: int,
+        y1_wfn_deg: float | np.ndarray = 0.0,
+        overrides: Mapping[str, object] | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        if not isinstance(model, YawModel):
+            raise ParameterError(f"model must be a YawModel, got {type(model).__name__}")
+        if not (isinstance(n_boats, (int, np.integer)) and n_boats >= 1):
+            raise ParameterError(f"n_boats must be an int >= 1, got {n_boats!r}")
+        if not (isinstance(dt_s, (int, float)) and math.isfinite(dt_s) and dt_s > 0.0):
+            raise ParameterError(f"dt_s must be a finite number > 0, got {dt_s!r}")
+        c = model.controller
+        if c.gi != 0.0:
+            raise ParameterError("Controller.gi must be 0 in a batch (the integral term is single-boat only)")
+        n = int(n_boats)
+        self._n = n
+        self._dt = float(dt_s)
+        self._model = model
+        ov = _check_overrides(model, n, overrides or {})
+        self.overrides = ov
+
+        def param(name: str, default: float) -> np.ndarray:
+            return ov[name] if name in ov else np.full(n, float(default))
+
+        b = model.boat
+        boat = {f: param(f, getattr(b, f)) for f in _BOAT_FIELDS}
+        wind = param("wind_speed_m_s", model.env.wind_speed_m_s)
+        self._accel = (boat["water_density_kg_m3"] / boat["inertia_kg_m2"] * boat["rudder_arm_m"]
+                       * boat["rudder_force_k"] * boat["rudder_area_m2"] * boat["speed_m_s"] ** 2)
+        damp = (boat["water_density_kg_m3"] / boat["inertia_kg_m2"] * 0.5 * boat["stern_arm_m"]
+                * boat["speed_m_s"] * boat["water_drag_coeff"])
+        if model.env.sail_drag:
+            damp = damp + (boat["water_density_kg_m3"] / boat["inertia_kg_m2"] * 0.5 * boat["sail_drag_coeff"]
+                           * boat["air_density_kg_m3"] * (boat["speed_m_s"] + wind) * boat["sail_area_m2"])
+        self._damp = damp
+        self._gp = param("gp", c.gp)
+        self._gd = param("gd", c.gd)
+        self._lim = param("limit_deg", c.limit_deg)
+        self._noise_std = param("noise_std_deg", c.noise_std_deg)
+        self._has_noise = bool(np.any(self._noise_std > 0.0))
+        self._hold = c.noise_hold_s
+        self._mode = c.limit_mode
+        self._sensor = c.delay_mode == "sensor"
+        tau = param("latency_s", c.latency_s)
+        self._tau = tau
+        if self._has_noise and rng is None:
+            rng = np.random.default_rng()
+        self._rng = rng
+        self._noise = np.zeros(n)
+        self._noise_next_t = -math.inf
+
+        y0 = np.asarray(y1_wfn_deg, dtype=float)
+        if y0.ndim == 0:
+            y0 = np.full(n, float(y0))
+        if y0.shape != (n,) or not np.all(np.isfinite(y0)):
+            raise ParameterError(f"y1_wfn_deg must be finite, a scalar or shape ({n},)")
+
+        dt = self._dt
+        u = tau / dt
+        if np.all(tau == 0.0):
+            self._kind = "nodelay"
+        elif np.all(u >= 1.0 - _INT_TOL):
+            self._kind = "common" if np.all(tau == tau[0]) else "per_boat"
+        else:
+            raise ParameterError(f"every latency_s must be 0 (all boats) or >= dt_s = {dt} in a batch")
+        size = int(math.ceil(float(tau.max()) / dt)) + 4
+        self._size = size
+        # rows: slots of the delay line; columns: boats
+        if self._kind != "per_boat":
+            self._ry = np.repeat(y0[None, :], size, axis=0)
+            self._rr = np.zeros((size, n))
+            self._fyl = np.zeros((size, n))
+            self._frl = np.zeros((size, n))
+            self._fyr = np.zeros((size, n))
+            self._frr = np.zeros((size, n))
+        self._k = 0
+        if self._kind == "common":
+            self._plans = [self._plan_common(float(u[0]) - cf) for cf in (0.0, 0.5, 1.0)]
+        elif self._kind == "per_boat":
+            self._plans_pb = [self._plan_per_boat(u - cf) for cf in (0.0, 0.5, 1.0)]
+            # the delay line twice over (slot j and j + size hold the same entry), interleaved per boat, so
+            # a read at slot base + size - m never wraps: its flat index is a constant plus base * n
+            ring2 = np.zeros((2 * size * n, 6))
+            ring2[:, 0] = np.tile(y0, 2 * size)
+            self._ring2 = ring2
+            self._ry_pb = y0.copy()
+            self._rr_pb = np.zeros(n)
+        # constants of the law, in radians of rudder
+        self._gp_rad = self._gp * _DEG
+        self._lim_rad = self._lim * _DEG
+        self._neg_lim_rad = -self._lim_rad
+        self._neg_lim = -self._lim
+        self._has_gd = bool(np.any(self._gd != 0.0))
+        self._cache: tuple[np.ndarray, np.ndarray] | None = None
+        self._cache_sp: object = None
+        # scratch
+        names = ("ylh", "rlh", "yl1", "rl1", "yl0", "rl0", "e", "ah", "a1", "tmp", "t4", "y_new", "r_new")
+        self._buf = {name: np.empty(n) for name in names}
+        self._t_law = np.empty(n)
+        self._t_lag = np.empty(n)
+        self._t_err = np.empty(n)
+
+    # ------------------------------------------------------------------ plans
+    def _plan_common(self, u: float) -> tuple[int, int, float, float, float, float]:
+        nearest = round(u)
+        if abs(u - nearest) < _INT_TOL:
+            return (-nearest, -nearest, 1.0, 0.0, 0.0, 0.0)
+        m = math.ceil(u)
+        th = m - u
+        th2, th3 = th * th, th * th * th
+        dt = self._dt
+        return (-m, -m + 1, 2 * th3 - 3 * th2 + 1, (th3 - 2 * th2 + th) * dt,
+                -2 * th3 + 3 * th2, (th3 - th2) * dt)
+
+    def _plan_per_boat(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Flat row offsets (relative to slot ``base + size``) and Hermite weights ``(n, 1)`` per boat."""
+        nearest = np.round(u)
+        is_point = np.abs(u - nearest) < _INT_TOL
+        m = np.where(is_point, nearest, np.ceil(u)).astype(np.int64)
+        th = np.where(is_point, 0.0, m - u)
+        th2, th3 = th * th, th * th * th
+        dt = self._dt
+        cols = np.arange(self._n, dtype=np.int64)
+        off_a = -m * self._n + cols
+        off_b = (-m + np.where(is_point, 0, 1)) * self._n + cols
+        w = np.stack([2 * th3 - 3 * th2 + 1, (th3 - 2 * th2 + th) * dt, -2 * th3 + 3 * th2, (th3 - th2) * dt])
+        return off_a, off_b, w[:, :, None]
+
+    # ------------------------------------------------------------------ state
+    @property
+    def n_boats(self) -> int:
+        """Number of boats."""
+        return self._n
+
+    @property
+    def t_s(self) -> float:
+        """Simulated time, s."""
+        return self._k * self._dt
+
+    @property
+    def y1_wfn_deg(self) -> np.ndarray:
+        """Headings, degrees west of north (a copy)."""
+        if self._kind == "per_boat":
+            return self._ry_pb.copy()
+        return self._ry[self._k % self._size].copy()
+
+    @property
+    def rate_wfn_deg_s(self) -> np.ndarray:
+        """Yaw rates, deg/s (a copy)."""
+        if self._kind == "per_boat":
+            return self._rr_pb.copy()
+        return self._rr[self._k % self._size].copy()
+
+    # ------------------------------------------------------------------ the rudder law, in place
+    def _law_accel(self, err: np.ndarray, noise: np.ndarray | None, out: np.ndarray) -> np.ndarray:
+        """``accel * sin(R_a)`` for errors ``err`` (read only), Eq. (13)/(17) as in ``rudder_left_deg``."""
+        t = self._t_law
+        if self._mode == "paper":
+            if noise is None:
+                # sign(e) * min(|e|, L) == clip(e, -L, L)
+                np.minimum(err, self._lim, out=out)
+                np.maximum(out, self._neg_lim, out=out)
+            else:
+                np.add(err, noise, out=t)
+                np.abs(t, out=t)
+                np.minimum(t, self._lim, out=t)
+                np.copysign(t, err, out=out)
+                if not err.all():  # MATLAB's sign(0) = 0
+                    out[err == 0.0] = 0.0
+            np.multiply(out, self._gp_rad, out=out)
+        else:
+            if noise is not None:
+                np.add(err, noise, out=out)
+                np.multiply(out, self._gp_rad, out=out)
+            else:
+                np.multiply(err, self._gp_rad, out=out)
+            if self._mode == "rudder":
+                np.minimum(out, self._lim_rad, out=out)
+                np.maximum(out, self._neg_lim_rad, out=out)
+        _sin_inplace(out, t)
+        np.multiply(out, self._accel, out=out)
+        return out
+
+    def _noise_at(self, t: float) -> np.ndarray | None:
+        if not self._has_noise:
+            return None
+        if t >= self._noise_next_t:
+            self._noise = self._noise_std * self._rng.standard_normal(self._n)
+            hold = self._hold
+            if hold > 0.0:
+                self._noise_next_t = (math.floor(t / hold + 0.5 + 1e-9) + 0.5 - 1e-9) * hold
+            else:
+                self._noise_next_t = t + 0.999 * self._dt
+        return self._noise
+
+    def _lag_rows(
+        self, plan: tuple, base: int, oy: np.ndarray, orr: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Lagged (y1, rate) for one latency: whole rows of the delay line (views for exact step points)."""
+        size = self._size
+        pa, pb, wa, wfa, wb, wfb = plan
+        a = (base + pa) % size
+        if wb == 0.0 and wfa == 0.0 and wfb == 0.0 and wa == 1.0:
+            return self._ry[a], self._rr[a]
+        b = (base + pb) % size
+        t = self._t_lag
+        for ring_y, ring_fa, ring_fb, out in ((self._ry, self._fyr, self._fyl, oy),
+                                              (self._rr, self._frr, self._frl, orr)):
+            if wa == 0.5 and wb == 0.5:
+                # midpoint: (ya + yb) / 2 + dt / 8 (fa - fb)
+                np.add(ring_y[a], ring_y[b], out=out)
+                out *= 0.5
+                np.subtract(ring_fa[a], ring_fb[b], out=t)
+                t *= wfa
+                out += t
+            else:
+                np.multiply(ring_y[a], wa, out=out)
+                np.multiply(ring_fa[a], wfa, out=t)
+                out += t
+                np.multiply(ring_y[b], wb, out=t)
+                out += t
+                np.multiply(ring_fb[b], wfb, out=t)
+                out += t
+        return oy, orr
+
+    def _lag_gather(self, plan: tuple, base: int) -> tuple[np.ndarray, np.ndarray]:
+        """Lagged (y1, rate) with a latency per boat: one gather of the interleaved doubled ring per end."""
+        off_a, off_b, w = plan
+        shift = (base + self._size) * self._n
+        ga = np.take(self._ring2, off_a + shift, axis=0)  # (n, 6): y, r, fy_right, fr_right, fy_left, fr_left
+        gb = np.take(self._ring2, off_b + shift, axis=0)
+        lag = ga[:, 0:2] * w[0]
+        lag += ga[:, 2:4] * w[1]
+        lag += gb[:, 0:2] * w[2]
+        lag += gb[:, 4:6] * w[3]
+        return lag[:, 0], lag[:, 1]
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, setpoint_wfn_deg: float | np.ndarray) -> None:
+        """Advance every boat one ``dt_s`` toward its set point (scalar or one per boat)."""
+        sp = setpoint_wfn_deg
+        if np.ndim(sp) == 0:
+            if not math.isfinite(float(sp)):
+                raise ParameterError(f"setpoint_wfn_deg must be finite, got {sp!r}")
+            sp = float(sp)
+        else:
+            sp = np.asarray(sp, dtype=float)
+            if sp.shape != (self._n,) or not np.all(np.isfinite(sp)):
+                raise ParameterError(f"setpoint_wfn_deg must be finite, a scalar or shape ({self._n},)")
+        if self._kind == "nodelay":
+            self._step_nodelay(sp)
+        else:
+            self._step_history(sp)
+
+    def run(self, setpoint_wfn_deg: float | np.ndarray, n_steps: int) -> None:
+        """Take ``n_steps`` steps toward fixed set points."""
+        for _ in range(n_steps):
+            self.step(setpoint_wfn_deg)
+
+    def _error(self, sp: float | np.ndarray, yl: np.ndarray, rl: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """``SP - y1_seen - gd * rate_seen`` into ``out``."""
+        np.subtract(sp, yl, out=out)
+        if self._has_gd:
+            np.multiply(rl, self._gd, out=self._t_err)
+            out -= self._t_err
+        return out
+
+    def _step_history(self, sp: float | np.ndarray) -> None:
+        dt = self._dt
+        k = self._k
+        size = self._size
+        base = k % size
+        s1 = (k + 1) % size
+        buf = self._buf
+        damp = self._damp
+        t = k * dt
+        common = self._kind == "common"
+        if common:
+            ylh, rlh = self._lag_rows(self._plans[1], base, buf["ylh"], buf["rlh"])
+            yl1, rl1 = self._lag_rows(self._plans[2], base, buf["yl1"], buf["rl1"])
+        else:
+            ylh, rlh = self._lag_gather(self._plans_pb[1], base)
+            yl1, rl1 = self._lag_gather(self._plans_pb[2], base)
+        # the stage at t is the previous step's stage at t + dt (same lag point, same noise) when the set
+        # point is unchanged (FSAL); recomputed otherwise
+        cache = self._cache
+        if cache is not None and (sp is self._cache_sp or (np.ndim(sp) == 0 and sp == self._cache_sp)):
+            k1r, rl0 = cache
+        else:
+            if common:
+                yl0, rl0 = self._lag_rows(self._plans[0], base, buf["yl0"], buf["rl0"])
+            else:
+                yl0, rl0 = self._lag_gather(self._plans_pb[0], base)
+            rl0 = rl0.copy()
+            k1r = self._law_accel(self._error(sp, yl0, rl0, buf["e"]), self._noise_at(t), np.empty(self._n))
+            if not self._sensor:
+                k1r -= damp * rl0
+        ah = self._law_accel(self._error(sp, ylh, rlh, buf["e"]), self._noise_at(t + 0.5 * dt), buf["ah"])
+        a1 = self._law_accel(self._error(sp, yl1, rl1, buf["e"]), self._noise_at(t + dt), buf["a1"])
+        h6 = dt / 6.0
+        tmp = buf["tmp"]
+        if common:
+            ry, rr, fyr, frr, fyl, frl = self._ry, self._rr, self._fyr, self._frr, self._fyl, self._frl
+            y, r = ry[base], rr[base]
+            y_new, r_new = ry[s1], rr[s1]
+        else:
+            y = self._ry_pb
+            r = self._rr_pb
+            y_new = buf["y_new"]
+            r_new = buf["r_new"]
+        if self._sensor:
+            # k1r held accel*sin(R_a0) only; the drag acts on the plant's own rate
+            a0 = k1r
+            k1r = a0 - damp * r
+            k2y = r + 0.5 * dt * k1r
+            k2r = ah - damp * k2y
+            k3y = r + 0.5 * dt * k2r
+            k3r = ah - damp * k3y
+            k4y = r + dt * k3r
+            k4r = a1 - damp * k4y
+            fy0, fr0 = r.copy(), k1r
+            np.add(y, h6 * (r + 2.0 * (k2y + k3y) + k4y), out=y_new)
+            np.add(r, h6 * (k1r + 2.0 * (k2r + k3r) + k4r), out=r_new)
+            fy1 = r_new
+            fr1 = a1 - damp * r_new
+            next_k1 = a1.copy()
+        else:
+            # appendix 5.2: f(1) = ylag(2), drag on ylag(2); the stages see lagged values only
+            np.multiply(rl1, damp, out=tmp)
+            k4r = np.subtract(a1, tmp, out=np.empty(self._n))
+            np.multiply(rlh, damp, out=tmp)
+            ah -= tmp  # = khr
+            np.add(rl0, rl1, out=tmp)
+            np.multiply(rlh, 4.0, out=buf["t4"])
+            tmp += buf["t4"]
+            tmp *= h6
+            np.add(y, tmp, out=y_new)
+            np.add(k1r, k4r, out=tmp)
+            ah *= 4.0
+            tmp += ah
+            tmp *= h6
+            np.add(r, tmp, out=r_new)
+            fy0, fr0, fy1, fr1 = rl0, k1r, rl1, k4r
+            next_k1 = k4r
+        if common:
+            fyr[base] = fy0
+            frr[base] = fr0
+            fyl[s1] = fy1
+            frl[s1] = fr1
+        else:
+            n = self._n
+            ring2 = self._ring2
+            for row in (base, base + size):
+                ring2[row * n:(row + 1) * n, 2] = fy0
+                ring2[row * n:(row + 1) * n, 3] = fr0
+            for row in (s1, s1 + size):
+                blk = ring2[row * n:(row + 1) * n]
+                blk[:, 0] = y_new
+                blk[:, 1] = r_new
+                blk[:, 4] = fy1
+                blk[:, 5] = fr1
+            self._ry_pb = y_new.copy()
+            self._rr_pb = r_new.copy()
+        self._cache = (next_k1, rl1.copy())
+        self._cache_sp = sp
+        self._k = k + 1
+
+    def _step_nodelay(self, sp: float | np.ndarray) -> None:
+        dt = self._dt
+        k = self._k
+        size = self._size
+        base = k % size
+        s1 = (k + 1) % size
+        t = k * dt
+        damp = self._damp
+        buf = self._buf
+        y = self._ry[base]
+        r = self._rr[base]
+        hh = 0.5 * dt
+        e = buf["e"]
+        x0 = self._noise_at(t)
+        k1r = self._law_accel(self._error(sp, y, r, e), x0, np.empty(self._n)) - damp * r
+        y2 = y + hh * r
+        r2 = r + hh * k1r
+        xh = self._noise_at(t + hh)
+        k2r = self._law_accel(self._error(sp, y2, r2, e), xh, np.empty(self._n)) - damp * r2
+        y3 = y + hh * r2
+        r3 = r + hh * k2r
+        k3r = self._law_accel(self._error(sp, y3, r3, e), xh, np.empty(self._n)) - damp * r3
+        y4 = y + dt * r3
+        r4 = r + dt * k3r
+        x1 = self._noise_at(t + dt)
+        k4r = self._law_accel(self._error(sp, y4, r4, e), x1, np.empty(self._n)) - damp * r4
+        np.add(y, dt / 6.0 * (r + 2.0 * (r2 + r3) + r4), out=self._ry[s1])
+        np.add(r, dt / 6.0 * (k1r + 2.0 * (k2r + k3r) + k4r), out=self._rr[s1])
+        self._k = k + 1
+
+
+_SIN_COEFFS = tuple((-1.0) ** j / math.factorial(2 * j + 1) for j in range(12))
+
+
+def _sin_inplace(x: np.ndarray, scratch: np.ndarray) -> None:
+    """``x = sin(x)`` in place: an odd Taylor polynomial when |x| is small enough, else ``np.sin``.
+
+    The degree is the smallest whose remainder bound |x|^(d+2)/(d+2)! is below 5e-16 |sin x| for the
+    largest |x| present, so the result equals ``np.sin`` to a few ulp at a fraction of the cost.
+    """
+    hi = float(x.max())
+    lo = float(x.min())
+    xmax = max(hi, -lo)
+    if not xmax <= 0.75:  # also NaN
+        np.sin(x, out=x)
+        return
+    degree = 1
+    while xmax ** (degree + 1) / math.factorial(degree + 2) > 4e-16:
+        degree += 2
+    # sin x = x * sum_j (-1)^j x^(2j) / (2j+1)!, Horner in x^2
+    np.multiply(x, x, out=scratch)
+    coeffs = _SIN_COEFFS[: degree // 2 + 1]
+    if len(coeffs) == 1:
+        return
+    acc = scratch * coeffs[-1]
+    for c in reversed(coeffs[1:-1]):
+        acc += c
+        acc *= scratch
+    acc += 1.0
+    x *= acc
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Recorded headings of a batch run: ``y1_wfn_deg[i, j]`` is boat j at ``t_s[i]``."""
+
+    t_s: np.ndarray
+    y1_wfn_deg: np.ndarray
+    rate_wfn_deg_s: np.ndarray
+    overrides: dict[str, np.ndarray]
+
+
+def simulate_batch(
+    model: YawModel,
+    setpoint_wfn_deg: float | np.ndarray,
+    t_end_s: float,
+    n_boats: int,
+    *,
+    y1_0_wfn_deg: float | np.ndarray = 0.0,
+    dt_s: float = 0.001,
+    overrides: Mapping[str, object] | None = None,
+    rng: np.random.Generator | None = None,
+    record_every: int = 10,
+    progress: object = None,
+) -> BatchResult:
+    """Run a batch from rest to ``t_end_s`` and record every ``record_every``-th step.
+
+    ``progress``, if given, is called as ``progress(done_steps, total_steps)`` now and then (the CLI and
+    tools pass a progress bar; the library prints nothing).
+    """
+    if not (isinstance(t_end_s, (int, float)) and math.isfinite(t_end_s) and t_end_s > 0.0):
+        raise ParameterError(f"t_end_s must be a finite number > 0, got {t_end_s!r}")
+    if not (isinstance(record_every, int) and record_every >= 1):
+        raise ParameterError(f"record_every must be an int >= 1, got {record_every!r}")
+    batch = BatchYawStepper(model, dt_s, n_boats, y1_wfn_deg=y1_0_wfn_deg, overrides=overrides, rng=rng)
+    n_steps = round(t_end_s / dt_s)
+    n_rec = n_steps // record_every + 1
+    t = np.empty(n_rec)
+    ys = np.empty((n_rec, batch.n_boats))
+    rs = np.empty((n_rec, batch.n_boats))
+    t[0], ys[0], rs[0] = 0.0, batch.y1_wfn_deg, batch.rate_wfn_deg_s
+    every = max(1, (n_rec - 1) // 100)
+    for i in range(1, n_rec):
+        batch.run(setpoint_wfn_deg, record_every)
+        t[i], ys[i], rs[i] = batch.t_s, batch.y1_wfn_deg, batch.rate_wfn_deg_s
+        if progress is not None and (i % every == 0 or i == n_rec - 1):
+            progress(i * record_every, (n_rec - 1) * record_every)  # type: ignore[operator]
+    return BatchResult(t, ys, rs, batch.overrides)
+
+
+
+@dataclass(frozen=True)
+class BatchMetrics:
+    """Step-response measures per boat (arrays of shape ``(n_boats,)``), defined as in ``StepMetrics``."""
+
+    overshoot_deg: np.ndarray
+    settling_time_s: np.ndarray
+    final_error_deg: np.ndarray
+    max_abs_error_deg: np.ndarray
+    band_deg: float
+
+
+def batch_step_metrics(
+    result: BatchResult, setpoint_wfn_deg: float, y1_0_wfn_deg: float, band_deg: float | None = None
+) -> BatchMetrics:
+    """Overshoot, settling time (nan if still outside the band at the end) and final error per boat."""
+    step = setpoint_wfn_deg - y1_0_wfn_deg
+    if band_deg is None:
+        band_deg = max(0.02 * abs(step), 0.5)
+    direction = 1.0 if step >= 0.0 else -1.0
+    err = result.y1_wfn_deg - setpoint_wfn_deg
+    overshoot = np.maximum((err * direction).max(axis=0), 0.0)
+    outside = np.abs(err) > band_deg
+    n_rec = err.shape[0]
+    # index of the last sample outside the band (-1 if never outside)
+    last_out = n_rec - 1 - np.argmax(outside[::-1], axis=0)
+    last_out = np.where(outside.any(axis=0), last_out, -1)
+    settle = np.full(err.shape[1], np.nan)
+    ok = last_out < n_rec - 1
+    settle[ok] = result.t_s[np.minimum(last_out[ok] + 1, n_rec - 1)]
+    return BatchMetrics(overshoot, settle, err[-1].copy(), np.abs(err).max(axis=0), float(band_deg))

@@ -1,0 +1,204 @@
+"""The critical latency: the smallest delay at which the heading loop stops settling (Eq. (18), Fig. 10).
+
+Linearised about the set point (``x = y1 - SP``, ``sind(R_a) ~ R_a pi/180``, no limit bound, no noise) with
+stiffness ``a = rudder_accel * gp * pi/180``, derivative ``a * gd`` and damping ``b``, the loop is a
+linear delay equation whose characteristic equation in ``E = exp(-s tau)`` is a polynomial:
+
+- ``delay_mode="appendix"`` (appendix 5.2: dy1/dt = rate(t - tau), drag on the lagged rate)::
+
+      s^2 + (a gd + b) s E + a E^2 = 0
+
+- ``delay_mode="sensor"`` (only the controller sees stale data)::
+
+      s^2 + b s + a (1 + gd s) E = 0
+
+A root crosses the imaginary axis at ``s = i w`` when a solution ``E(i w)`` of that polynomial has
+``|E| = 1``; then ``tau = -arg(E) / w`` (mod ``2 pi / w``). :func:`critical_delay` finds the crossing
+frequencies with ``scipy.optimize.brentq`` and returns the smallest such tau (at tau = 0 the loop is
+stable for positive gains, so the first crossing is the onset of instability).
+
+:func:`simulated_critical_delay` confirms it without the linear algebra: it bisects on the sign of the
+growth rate of a small (linear-regime) oscillation simulated by :class:`~mavsail.model.stepper.YawStepper`.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from mavsail.model.dynamics import linear_coefficients
+from mavsail.model.params import ParameterError, YawModel
+from mavsail.model.stepper import YawStepper
+
+__all__ = [
+    "CriticalDelay",
+    "characteristic",
+    "critical_delay",
+    "growth_rate_per_s",
+    "rightmost_root",
+    "simulated_critical_delay",
+]
+
+
+@dataclass(frozen=True)
+class CriticalDelay:
+    """Where the linearised loop loses stability.
+
+    ``latency_s``: the critical delay; ``crossing_rad_s``: the frequency of the root on the imaginary axis
+    (the oscillation the boat settles into at onset); ``period_s``: ``2 pi / crossing_rad_s``.
+    """
+
+    latency_s: float
+    crossing_rad_s: float
+    period_s: float
+    delay_mode: str
+
+
+def _e_roots(model: YawModel, s: complex) -> list[complex]:
+    """The values of E = exp(-s tau) that solve the characteristic polynomial at s."""
+    a, a_gd, b = linear_coefficients(model)
+    if model.controller.delay_mode == "appendix":
+        # a E^2 + (a gd + b) s E + s^2 = 0
+        c = a_gd + b
+        disc = cmath.sqrt((c * s) ** 2 - 4.0 * a * s * s)
+        return [(-c * s + disc) / (2.0 * a), (-c * s - disc) / (2.0 * a)]
+    # (a + a gd s) E + s^2 + b s = 0
+    return [-(s * s + b * s) / (a + a_gd * s)]
+
+
+def characteristic(model: YawModel, s: complex, latency_s: float) -> complex:
+    """The characteristic function D(s) at latency ``latency_s``; its zeros are the loop's eigenvalues."""
+    a, a_gd, b = linear_coefficients(model)
+    e = cmath.exp(-s * latency_s)
+    if model.controller.delay_mode == "appendix":
+        return s * s + (a_gd + b) * s * e + a * e * e
+    return s * s + b * s + (a + a_gd * s) * e
+
+
+def critical_delay(model: YawModel, w_max_rad_s: float = 1e3) -> CriticalDelay:
+    """The smallest latency at which a root of the linearised loop reaches the imaginary axis.
+
+    Parameters
+    ----------
+    model : YawModel
+        Boat, environment and controller (``gp > 0``); its own ``latency_s`` is ignored.
+    w_max_rad_s : float
+        Upper end of the frequency scan.
+
+    Returns
+    -------
+    CriticalDelay
+        ``latency_s = inf`` if no root ever crosses (a loop stable for every delay).
+    """
+    a, _, _ = linear_coefficients(model)
+    if not a > 0.0:
+        raise ParameterError("critical_delay needs a positive loop gain (gp > 0 and a moving boat)")
+    n_roots = 2 if model.controller.delay_mode == "appendix" else 1
+
+    def mag(w: float, i: int) -> float:
+        return abs(_e_roots(model, complex(0.0, w))[i]) - 1.0
+
+    grid = np.geomspace(1e-4, w_max_rad_s, 4000)
+    best: tuple[float, float] | None = None
+    for i in range(n_roots):
+        values = [mag(w, i) for w in grid]
+        for w_lo, w_hi, v_lo, v_hi in zip(grid, grid[1:], values, values[1:], strict=False):
+            if v_lo == 0.0 or v_lo * v_hi < 0.0:
+                w = w_lo if v_lo == 0.0 else brentq(mag, w_lo, w_hi, args=(i,), xtol=1e-14, rtol=1e-14)
+                e = _e_roots(model, complex(0.0, w))[i]
+                tau = (-cmath.phase(e)) % (2.0 * math.pi) / w
+                if best is None or tau < best[0]:
+                    best = (tau, w)
+            elif abs(v_lo) < 1e-12 and abs(v_hi) < 1e-12:
+                # |E| = 1 on a whole band (the appendix P loop with c^2 < 4a has |E| = w / sqrt(a) exactly,
+                # so this does not arise; kept so a degenerate model cannot loop silently)
+                raise ParameterError("degenerate characteristic equation: |E| = 1 on a frequency band")
+    if best is None:
+        return CriticalDelay(math.inf, math.nan, math.nan, model.controller.delay_mode)
+    tau, w = best
+    return CriticalDelay(float(tau), float(w), 2.0 * math.pi / w, model.controller.delay_mode)
+
+
+def rightmost_root(model: YawModel, latency_s: float, guess: complex) -> complex:
+    """A root of the characteristic function near ``guess`` (Newton's method on D(s))."""
+    s = guess
+    h = 1e-7
+    for _ in range(100):
+        d = characteristic(model, s, latency_s)
+        dd = (characteristic(model, s + h, latency_s) - characteristic(model, s - h, latency_s)) / (2 * h)
+        step = d / dd
+        s -= step
+        if abs(step) < 1e-13 * max(1.0, abs(s)):
+            break
+    return s
+
+
+def growth_rate_per_s(
+    model: YawModel,
+    latency_s: float,
+    *,
+    amplitude_deg: float = 1.0,
+    t_end_s: float = 24.0,
+    dt_s: float = 0.002,
+) -> float:
+    """Growth rate (1/s) of a small oscillation, simulated: < 0 settles, > 0 grows.
+
+    The boat starts ``amplitude_deg`` off the set point at rest (history y1 = HP, rate = 0) and is
+    stepped without noise; the rate is the least-squares slope of log |peak error| over the second half
+    of the run. At 1 degree the rudder stays within 0.1 degree and the loop is linear to ~1e-6.
+    """
+    m = model.with_controller(latency_s=latency_s, noise_std_deg=0.0)
+    stepper = YawStepper(m, dt_s, y1_wfn_deg=amplitude_deg)
+    n = round(t_end_s / dt_s)
+    err = np.empty(n)
+    step = stepper.step
+    for i in range(n):
+        step(0.0)
+        err[i] = stepper.y1_wfn_deg
+    half = err[n // 2:]
+    mag = np.abs(half)
+    peaks = np.nonzero((mag[1:-1] > mag[:-2]) & (mag[1:-1] >= mag[2:]))[0] + 1
+    if peaks.size < 3:
+        # no oscillation: compare the ends of the window
+        return math.log(max(mag[-1], 1e-300) / max(mag[0], 1e-300)) / (half.size * dt_s)
+    t = (peaks + n // 2) * dt_s
+    slope = np.polyfit(t, np.log(np.maximum(mag[peaks], 1e-300)), 1)[0]
+    return float(slope)
+
+
+def simulated_critical_delay(
+    model: YawModel,
+    lo_s: float = 0.0,
+    hi_s: float | None = None,
+    tol_s: float = 1e-4,
+    *,
+    rate: Callable[[YawModel, float], float] = growth_rate_per_s,
+) -> tuple[float, int]:
+    """Bisect on the simulated onset of non-settling (growth rate crossing 0); return (tau, simulations).
+
+    ``hi_s`` defaults to doubling from 0.05 s until the oscillation grows.
+    """
+    if rate(model, lo_s) >= 0.0:
+        raise ParameterError(f"the loop does not settle even at latency {lo_s} s")
+    runs = 1
+    if hi_s is None:
+        hi_s = 0.05
+        while rate(model, hi_s) < 0.0:
+            runs += 1
+            lo_s, hi_s = hi_s, 2.0 * hi_s
+            if hi_s > 10.0:
+                raise ParameterError("no onset of non-settling below 10 s of latency")
+        runs += 1
+    while hi_s - lo_s > tol_s:
+        mid = 0.5 * (lo_s + hi_s)
+        runs += 1
+        if rate(model, mid) < 0.0:
+            lo_s = mid
+        else:
+            hi_s = mid
+    return 0.5 * (lo_s + hi_s), runs

@@ -1,0 +1,375 @@
+"""Experiments as data: load a scenario TOML file (``sim/*.toml``) into a validated, frozen :class:`Scenario`.
+
+A scenario is one figure: a boat preset with overrides, an initial heading and a set point, a duration
+and step, a seed, and one or more curves (each the base model with its own overrides), or a sweep of one
+parameter over many boats. Layout::
+
+    [scenario]
+    name = "fig6"                     # file stem by default
+    title = "Derivative control vs proportional control, G_d = 0.3"
+    figure = "6"                      # the paper's figure, if any
+    boat = "appendix52"               # a key of mavsail.model.PRESETS
+    y1_0_wfn_deg = 0.0                # initial heading HP, degrees west of north
+    setpoint_wfn_deg = 180.0          # SP
+    t_end_s = 10.0
+    dt_s = 0.0005                     # fixed step (divide the latencies for 4th order)
+    record_dt_s = 0.01                # CSV/PNG sampling
+    seed = 1                          # for the noise of Eq. (17)
+
+    [boat]          # Boat field overrides          [env]  # Environment     [controller]  # Controller
+
+    [[curve]]                         # one column of the CSV each (default: one curve "y1")
+    label = "PD"                      # the CSV column
+    legend = "PD control, G_d = 0.3"  # the plot's legend (default: the label)
+    controller = { gd = 0.3 }         # overrides on top of the base, also boat = {...}, env = {...}
+
+    [sweep]                           # instead of curves: one parameter over many boats (vectorised)
+    field = "controller.gd"           # section.field of a sweepable parameter
+    start = 0.0
+    stop = 1.5
+    num = 301                         # or: values = [..]
+
+Every error names the file, the field and what is wrong (:class:`ScenarioError`, a ``ValueError``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mavsail.model.batch import SWEEPABLE_FIELDS
+from mavsail.model.params import PRESETS, Boat, Controller, Environment, ParameterError, YawModel
+
+__all__ = [
+    "Curve",
+    "Scenario",
+    "ScenarioError",
+    "ScenarioRun",
+    "Sweep",
+    "SweepRun",
+    "load_scenario",
+    "parse_scenario",
+    "run_scenario",
+]
+
+_SCENARIO_KEYS = {
+    "name": str, "title": str, "figure": str, "boat": str, "y1_0_wfn_deg": float, "setpoint_wfn_deg": float,
+    "t_end_s": float, "dt_s": float, "record_dt_s": float, "seed": int, "claim": str,
+}
+_TOP_KEYS = {"scenario", "boat", "env", "controller", "curve", "sweep"}
+_SECTIONS = {"boat": Boat, "env": Environment, "controller": Controller}
+#: Longest scenario accepted, so a typo cannot start a day-long run.
+MAX_STEPS = 50_000_000
+
+
+class ScenarioError(ValueError):
+    """A scenario file is unreadable or invalid; the message names the file and the field."""
+
+
+@dataclass(frozen=True)
+class Curve:
+    """One trajectory of a figure: a label (the CSV column), its model, and the legend text of its plot."""
+
+    label: str
+    model: YawModel
+    legend: str = ""
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """One parameter (``section.field``) over many boats, run as a batch."""
+
+    field: str
+    values: tuple[float, ...]
+
+    @property
+    def param(self) -> str:
+        """The bare field name (``gd`` for ``controller.gd``)."""
+        return self.field.split(".", 1)[1]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated experiment; see the module docstring for the file layout."""
+
+    name: str
+    title: str
+    figure: str
+    boat_preset: str
+    model: YawModel
+    y1_0_wfn_deg: float
+    setpoint_wfn_deg: float
+    t_end_s: float
+    dt_s: float
+    record_dt_s: float
+    seed: int
+    curves: tuple[Curve, ...]
+    sweep: Sweep | None = None
+    claim: str = ""
+    source: str = ""
+
+    @property
+    def record_every(self) -> int:
+        """Steps between recorded samples."""
+        return max(1, round(self.record_dt_s / self.dt_s))
+
+
+def _err(source: str, field: str, problem: str) -> ScenarioError:
+    return ScenarioError(f"{source}: {field}: {problem}")
+
+
+def _number(source: str, field: str, value: Any, kind: type) -> float | int:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise _err(source, field, f"must be a number, got {value!r}")
+    if kind is int:
+        if not isinstance(value, int):
+            raise _err(source, field, f"must be an integer, got {value!r}")
+        return value
+    if not math.isfinite(value):
+        raise _err(source, field, f"must be finite, got {value!r}")
+    return float(value)
+
+
+def _overrides(source: str, prefix: str, table: Any, base: YawModel) -> YawModel:
+    """Apply ``{boat: {...}, env: {...}, controller: {...}}`` overrides to ``base``, validated per field."""
+    if not isinstance(table, dict):
+        raise _err(source, prefix.rstrip("."), f"must be a table, got {table!r}")
+    model = base
+    for section, values in table.items():
+        if section not in _SECTIONS:
+            raise _err(source, f"{prefix}{section}", f"unknown section; expected one of {sorted(_SECTIONS)}")
+        if not isinstance(values, dict):
+            raise _err(source, f"{prefix}{section}", f"must be a table, got {values!r}")
+        cls = _SECTIONS[section]
+        known = {f.name: f for f in dataclasses.fields(cls)}
+        current = getattr(model, section)
+        changes: dict[str, Any] = {}
+        for key, value in values.items():
+            field = f"{prefix}{section}.{key}"
+            if key not in known:
+                raise _err(source, field, f"unknown field; {cls.__name__} has {', '.join(known)}")
+            default = getattr(current, key)
+            if isinstance(default, bool):
+                if not isinstance(value, bool):
+                    raise _err(source, field, f"must be true or false, got {value!r}")
+            elif isinstance(default, str):
+                if not isinstance(value, str):
+                    raise _err(source, field, f"must be a string, got {value!r}")
+            else:
+                value = _number(source, field, value, float)
+            changes[key] = value
+        try:
+            new_section = dataclasses.replace(current, **changes)
+        except ParameterError as exc:
+            raise _err(source, f"{prefix}{section}", str(exc)) from None
+        model = dataclasses.replace(model, **{section: new_section})
+    return model
+
+
+def parse_scenario(
+    data: dict[str, Any], source: str = "<scenario>", default_name: str = "scenario"
+) -> Scenario:
+    """Validate a parsed TOML document into a :class:`Scenario`; ``source`` names it in errors."""
+    for key in data:
+        if key not in _TOP_KEYS:
+            raise _err(source, key, f"unknown table; expected {sorted(_TOP_KEYS)}")
+    head = data.get("scenario")
+    if not isinstance(head, dict):
+        raise _err(source, "scenario", "missing [scenario] table")
+    for key in head:
+        if key not in _SCENARIO_KEYS:
+            raise _err(source, f"scenario.{key}", f"unknown field; expected one of {sorted(_SCENARIO_KEYS)}")
+    values: dict[str, Any] = {}
+    for key, kind in _SCENARIO_KEYS.items():
+        if key not in head:
+            continue
+        value = head[key]
+        if kind is str:
+            if not isinstance(value, str):
+                raise _err(source, f"scenario.{key}", f"must be a string, got {value!r}")
+        else:
+            value = _number(source, f"scenario.{key}", value, kind)
+        values[key] = value
+    for required in ("boat", "setpoint_wfn_deg", "t_end_s"):
+        if required not in values:
+            raise _err(source, f"scenario.{required}", "missing (required)")
+    preset = values["boat"]
+    if preset not in PRESETS:
+        raise _err(source, "scenario.boat", f"unknown preset {preset!r}; expected one of {sorted(PRESETS)}")
+    dt_s = values.get("dt_s", 0.001)
+    t_end_s = values["t_end_s"]
+    if not dt_s > 0.0:
+        raise _err(source, "scenario.dt_s", f"must be > 0, got {dt_s!r}")
+    if not t_end_s > 0.0:
+        raise _err(source, "scenario.t_end_s", f"must be > 0, got {t_end_s!r}")
+    if t_end_s / dt_s > MAX_STEPS:
+        raise _err(source, "scenario.t_end_s", f"t_end_s / dt_s exceeds {MAX_STEPS} steps")
+    record_dt_s = values.get("record_dt_s", max(dt_s, 0.01))
+    if not record_dt_s >= dt_s:
+        raise _err(source, "scenario.record_dt_s", f"must be >= dt_s = {dt_s}, got {record_dt_s!r}")
+    seed = values.get("seed", 0)
+    if seed < 0:
+        raise _err(source, "scenario.seed", f"must be >= 0, got {seed!r}")
+
+    base = YawModel(boat=PRESETS[preset])
+    base = _overrides(source, "", {k: data[k] for k in ("boat", "env", "controller") if k in data}, base)
+
+    curves: list[Curve] = []
+    raw_curves = data.get("curve", [])
+    if not isinstance(raw_curves, list):
+        raise _err(source, "curve", "must be an array of tables ([[curve]])")
+    labels: set[str] = set()
+    for i, raw in enumerate(raw_curves):
+        where = f"curve[{i}]"
+        if not isinstance(raw, dict):
+            raise _err(source, where, "must be a table")
+        label = raw.get("label")
+        if not isinstance(label, str) or not label or "," in label:
+            raise _err(source, f"{where}.label", f"must be a non-empty string without commas, got {label!r}")
+        if label in labels or label == "t":
+            raise _err(source, f"{where}.label", f"duplicate or reserved label {label!r}")
+        labels.add(label)
+        legend = raw.get("legend", label)
+        if not isinstance(legend, str):
+            raise _err(source, f"{where}.legend", f"must be a string, got {legend!r}")
+        extra = {k: v for k, v in raw.items() if k not in ("label", "legend")}
+        curves.append(Curve(label, _overrides(source, f"{where}.", extra, base), legend))
+    sweep = None
+    if "sweep" in data:
+        if curves:
+            raise _err(source, "sweep", "a scenario has either [[curve]] tables or a [sweep], not both")
+        sweep = _parse_sweep(source, data["sweep"], base)
+    if not curves:
+        curves.append(Curve("y1", base, "y_1 (Angle of boat WFN)"))
+    if sweep is not None:
+        lat = [sweep_val for sweep_val in sweep.values] if sweep.field == "controller.latency_s" else []
+        for tau in lat or [base.controller.latency_s]:
+            if 0.0 < tau < dt_s:
+                raise _err(source, "sweep" if lat else "controller.latency_s",
+                           f"latency {tau} below dt_s = {dt_s} cannot be swept in a batch")
+    return Scenario(
+        name=values.get("name", default_name),
+        title=values.get("title", values.get("name", default_name)),
+        figure=values.get("figure", ""),
+        boat_preset=preset,
+        model=base,
+        y1_0_wfn_deg=values.get("y1_0_wfn_deg", 0.0),
+        setpoint_wfn_deg=values["setpoint_wfn_deg"],
+        t_end_s=t_end_s,
+        dt_s=dt_s,
+        record_dt_s=record_dt_s,
+        seed=seed,
+        curves=tuple(curves),
+        sweep=sweep,
+        claim=values.get("claim", ""),
+        source=source,
+    )
+
+
+def _parse_sweep(source: str, raw: Any, base: YawModel) -> Sweep:
+    if not isinstance(raw, dict):
+        raise _err(source, "sweep", "must be a table")
+    for key in raw:
+        if key not in ("field", "values", "start", "stop", "num"):
+            raise _err(source, f"sweep.{key}", "unknown field; expected field, values or start/stop/num")
+    field = raw.get("field")
+    if not isinstance(field, str) or "." not in field:
+        raise _err(source, "sweep.field", f"must be 'section.field', got {field!r}")
+    section, name = field.split(".", 1)
+    if section not in _SECTIONS or name not in SWEEPABLE_FIELDS or name not in {
+            f.name for f in dataclasses.fields(_SECTIONS[section])}:
+        sweepable = ", ".join(SWEEPABLE_FIELDS)
+        raise _err(source, "sweep.field", f"{field!r} cannot be swept; sweepable: {sweepable}")
+    if "values" in raw:
+        if any(k in raw for k in ("start", "stop", "num")):
+            raise _err(source, "sweep", "give either values or start/stop/num")
+        vals = raw["values"]
+        if not isinstance(vals, list) or not vals:
+            raise _err(source, "sweep.values", "must be a non-empty array of numbers")
+        values = tuple(_number(source, f"sweep.values[{i}]", v, float) for i, v in enumerate(vals))
+    else:
+        for key in ("start", "stop", "num"):
+            if key not in raw:
+                raise _err(source, f"sweep.{key}", "missing (give values or start/stop/num)")
+        start = _number(source, "sweep.start", raw["start"], float)
+        stop = _number(source, "sweep.stop", raw["stop"], float)
+        num = _number(source, "sweep.num", raw["num"], int)
+        if not 1 <= num <= 1_000_000:
+            raise _err(source, "sweep.num", f"must be within [1, 1000000], got {num}")
+        values = tuple(float(v) for v in np.linspace(start, stop, num))
+    cls_section = getattr(base, section)
+    for i, value in enumerate(values):
+        try:
+            dataclasses.replace(cls_section, **{name: value})
+        except ParameterError as exc:
+            raise _err(source, f"sweep.values[{i}]", str(exc)) from None
+    return Sweep(field, values)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file; errors name the file, the field and the problem."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ScenarioError(f"{p}: cannot read: {exc.strerror or exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{p}: not valid TOML: {exc}") from None
+    return parse_scenario(data, source=str(p), default_name=p.stem)
+
+
+@dataclass(frozen=True)
+class ScenarioRun:
+    """The outcome of a curves scenario: the sample times and one heading array per curve label."""
+
+    scenario: Scenario
+    t_s: np.ndarray
+    curves: dict[str, np.ndarray]
+
+
+@dataclass(frozen=True)
+class SweepRun:
+    """The outcome of a sweep: the swept values, the per-boat measures, and the recorded headings."""
+
+    scenario: Scenario
+    values: np.ndarray
+    metrics: Any  # mavsail.model.batch.BatchMetrics
+    t_s: np.ndarray
+    y1_wfn_deg: np.ndarray  # (n_samples, n_boats)
+
+
+def run_scenario(scenario: Scenario, progress: Any = None) -> ScenarioRun | SweepRun:
+    """Run a scenario offline: each curve with ``simulate`` (its own generator seeded with ``seed``), or
+    the sweep as one vectorised batch. ``progress(done, total)`` is called now and then if given."""
+    from mavsail.model.batch import batch_step_metrics, simulate_batch
+    from mavsail.model.simulate import simulate
+
+    if scenario.sweep is not None:
+        values = np.asarray(scenario.sweep.values)
+        result = simulate_batch(
+            scenario.model, scenario.setpoint_wfn_deg, scenario.t_end_s, values.size,
+            y1_0_wfn_deg=scenario.y1_0_wfn_deg, dt_s=scenario.dt_s, overrides={scenario.sweep.param: values},
+            rng=np.random.default_rng(scenario.seed), record_every=scenario.record_every, progress=progress,
+        )
+        metrics = batch_step_metrics(result, scenario.setpoint_wfn_deg, scenario.y1_0_wfn_deg)
+        return SweepRun(scenario, values, metrics, result.t_s, result.y1_wfn_deg)
+    curves: dict[str, np.ndarray] = {}
+    t_s = np.empty(0)
+    for i, curve in enumerate(scenario.curves):
+        res = simulate(
+            curve.model, scenario.setpoint_wfn_deg, scenario.t_end_s, y1_0_wfn_deg=scenario.y1_0_wfn_deg,
+            dt_s=scenario.dt_s, rng=np.random.default_rng(scenario.seed), record_every=scenario.record_every,
+        )
+        t_s = res.t_s
+        curves[curve.label] = res.y1_wfn_deg
+        if progress is not None:
+            progress(i + 1, len(scenario.curves))
+    return ScenarioRun(scenario, t_s, curves)

@@ -1,0 +1,205 @@
+"""``mavsail sim FILE``: run a scenario (``sim/*.toml``) offline and write its CSV and PNG.
+
+Also the writers the reproduction tool uses: :func:`write_csv` (atomic), :func:`plot_curves` and
+:func:`plot_sweep` (paper style, matplotlib's Agg backend), and :class:`ProgressBar` (stderr).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import TextIO
+
+import numpy as np
+
+from mavsail.model.scenario import ScenarioError, ScenarioRun, SweepRun, load_scenario, run_scenario
+
+__all__ = ["ProgressBar", "add_arguments", "main", "plot_curves", "plot_sweep", "write_csv", "write_outputs"]
+
+
+class ProgressBar:
+    """A one-line progress bar on stderr: call it with ``(done, total)``; it finishes the line at the end."""
+
+    def __init__(
+        self, label: str, stream: TextIO | None = None, width: int = 30, enabled: bool = True
+    ) -> None:
+        self.label = label
+        self.stream = stream if stream is not None else sys.stderr
+        self.width = width
+        self.enabled = enabled
+        self._start = time.monotonic()
+        self._last_len = 0
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.enabled or total <= 0:
+            return
+        frac = min(max(done / total, 0.0), 1.0)
+        filled = int(round(frac * self.width))
+        elapsed = time.monotonic() - self._start
+        eta = elapsed / frac - elapsed if frac > 0 else math.nan
+        eta_text = f" eta {eta:4.0f}s" if frac < 1.0 and math.isfinite(eta) else f" {elapsed:5.1f}s"
+        line = f"\r{self.label} [{'#' * filled}{'.' * (self.width - filled)}] {frac * 100:5.1f}%{eta_text}"
+        self.stream.write(line.ljust(self._last_len))
+        self._last_len = len(line)
+        if done >= total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def _atomic_write(path: Path, write) -> None:  # type: ignore[no-untyped-def]
+    """Write via a temporary file in the same directory, then ``os.replace`` it into place."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            write(fh)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def write_csv(path: str | Path, columns: Mapping[str, Sequence[float] | np.ndarray]) -> Path:
+    """Write equal-length columns as CSV (header = the keys, in order), atomically; return the path."""
+    p = Path(path)
+    names = list(columns)
+    arrays = [np.asarray(columns[n], dtype=float) for n in names]
+    lengths = {a.shape for a in arrays}
+    if len(lengths) != 1 or len(next(iter(lengths))) != 1:
+        raise ValueError(f"columns must be 1-D and of equal length, got shapes {sorted(lengths)}")
+    table = np.column_stack(arrays)
+
+    def write(fh) -> None:  # type: ignore[no-untyped-def]
+        fh.write((",".join(names) + "\n").encode())
+        np.savetxt(fh, table, delimiter=",", fmt="%.10g")
+
+    _atomic_write(p, write)
+    return p
+
+
+def _save_figure(fig, path: Path) -> Path:  # type: ignore[no-untyped-def]
+    def write(fh) -> None:  # type: ignore[no-untyped-def]
+        fig.savefig(fh, format="png", dpi=100)
+
+    _atomic_write(path, write)
+    return path
+
+
+def plot_curves(
+    path: str | Path,
+    t_s: np.ndarray,
+    curves: Mapping[str, np.ndarray],
+    legends: Mapping[str, str] | None = None,
+    title: str = "",
+    linewidth: float = 2.0,
+) -> Path:
+    """Plot headings against time in the style of the appendix code (y_1 against 'time in seconds')."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(10, 7))
+    try:
+        for label, y in curves.items():
+            ax.plot(t_s, y, linewidth=linewidth, label=(legends or {}).get(label, label))
+        ax.legend(fontsize=15, loc="best")
+        ax.set_xlabel("time in seconds", fontsize=19)
+        ax.set_ylabel("y_1", fontsize=19)
+        ax.tick_params(labelsize=13)
+        ax.grid(True, alpha=0.3)
+        if title:
+            ax.set_title(title, fontsize=15)
+        ax.set_xlim(float(t_s[0]), float(t_s[-1]))
+        fig.tight_layout()
+        return _save_figure(fig, Path(path))
+    finally:
+        plt.close(fig)
+
+
+def plot_sweep(path: str | Path, run: SweepRun, title: str = "") -> Path:
+    """Plot a sweep: settling time and overshoot against the swept parameter."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    name = run.scenario.sweep.field if run.scenario.sweep else "value"
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(10, 8), sharex=True)
+    try:
+        settle = run.metrics.settling_time_s
+        ax1.plot(run.values, settle, linewidth=2, label="settling time")
+        never = np.isnan(settle)
+        if never.any():
+            ax1.plot(run.values[never], np.full(never.sum(), run.scenario.t_end_s), "r|", markersize=12,
+                     label=f"does not settle within {run.scenario.t_end_s:g} s")
+        ax1.set_ylabel(f"settling time (±{run.metrics.band_deg:g}°), s", fontsize=14)
+        ax1.legend(fontsize=12)
+        ax1.grid(True, alpha=0.3)
+        ax2.plot(run.values, run.metrics.overshoot_deg, linewidth=2, color="tab:orange", label="overshoot")
+        ax2.set_ylabel("overshoot, degrees", fontsize=14)
+        ax2.set_xlabel(name, fontsize=14)
+        ax2.set_yscale("symlog", linthresh=1.0)
+        ax2.grid(True, alpha=0.3)
+        if title:
+            ax1.set_title(title, fontsize=14)
+        fig.tight_layout()
+        return _save_figure(fig, Path(path))
+    finally:
+        plt.close(fig)
+
+
+def write_outputs(run: ScenarioRun | SweepRun, out_dir: str | Path, png: bool = True) -> list[Path]:
+    """Write a scenario's CSV (and PNG) into ``out_dir`` as ``<name>.csv`` / ``<name>.png``."""
+    out = Path(out_dir)
+    sc = run.scenario
+    written = []
+    if isinstance(run, SweepRun):
+        m = run.metrics
+        written.append(write_csv(out / f"{sc.name}.csv", {
+            sc.sweep.param if sc.sweep else "value": run.values,
+            "overshoot_deg": m.overshoot_deg,
+            "settling_time_s": m.settling_time_s,
+            "final_error_deg": m.final_error_deg,
+            "max_abs_error_deg": m.max_abs_error_deg,
+        }))
+        if png:
+            written.append(plot_sweep(out / f"{sc.name}.png", run, sc.title))
+        return written
+    written.append(write_csv(out / f"{sc.name}.csv", {"t": run.t_s, **run.curves}))
+    if png:
+        legends = {c.label: c.legend or c.label for c in sc.curves}
+        written.append(plot_curves(out / f"{sc.name}.png", run.t_s, run.curves, legends, sc.title))
+    return written
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Register ``mavsail sim`` options."""
+    parser.add_argument("file", metavar="FILE", help="scenario file (TOML), e.g. sim/fig6.toml")
+    parser.add_argument("--out", metavar="DIR", default="out", help="output directory (default: ./out)")
+    parser.add_argument("--no-png", action="store_true", help="write the CSV only")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run the scenario; print the files written. Exit 2 on a bad scenario file."""
+    try:
+        scenario = load_scenario(args.file)
+    except ScenarioError as exc:
+        print(f"mavsail sim: error: {exc}", file=sys.stderr)
+        return 2
+    label = f"{scenario.name}: {'sweep' if scenario.sweep else 'curves'}"
+    bar = ProgressBar(label, enabled=not args.quiet)
+    run = run_scenario(scenario, progress=bar)
+    for path in write_outputs(run, args.out, png=not args.no_png):
+        print(path)
+    return 0
