@@ -496,10 +496,11 @@ def test_navigator_follows_the_mission_manager_and_its_events_become_messages() 
         sent += [
             gcs_rx.parse_buffer(m.pack(tx))[0] for _, m in manager.event_messages(out, nav.mission_state)
         ]
-    assert [(m.get_type(), m.seq) for m in sent] == [
+    assert [(m.get_type(), m.text if m.get_type() == "STATUSTEXT" else m.seq) for m in sent] == [
         ("MISSION_CURRENT", 1),
         ("MISSION_ITEM_REACHED", 1),
         ("MISSION_CURRENT", 2),
+        ("STATUSTEXT", "Reached waypoint #1 dist 2m"),
     ]
     assert sent[0].total == 4 and sent[0].mission_state == MISSION_STATE_ACTIVE
     # MISSION_SET_CURRENT from the ground station: the navigator sails to item 4 from where it is

@@ -692,6 +692,10 @@ class Navigator:
             self._task = None
             return
         self._events.reached.append(task.seq)
+        if self._items[task.seq].command == CMD_NAV_WAYPOINT:
+            # as ArduPilot Rover says it
+            dist_m = math.hypot(task.target_n - pose.north_m, task.target_e - pose.east_m)
+            self._events.texts.append((SEVERITY_INFO, f"Reached waypoint #{task.seq} dist {dist_m:.0f}m"))
         self._begin_at(task.seq + 1, now_s, pose)
 
     def _begin_at(self, seq: int, now_s: float, pose: Pose) -> None:
