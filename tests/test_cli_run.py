@@ -5,6 +5,7 @@ from __future__ import annotations
 import signal
 import socket
 import time
+from pathlib import Path
 
 import pytest
 from conftest import run_cli
@@ -262,3 +263,25 @@ def test_signing_passphrase_signs_and_ignores_an_unsigned_ground_station(gcs, ma
         assert boat.stop() == 0
     finally:
         stranger.close()
+
+
+SIM = Path(__file__).resolve().parents[1] / "sim"
+
+
+def test_scenario_curve_sets_the_live_boats_model(gcs, mavsail_run):
+    boat = mavsail_run("--out", gcs.out_url, "--scenario", f"{SIM / 'fig10.toml'}:tau_0.1")
+    gcs.wait_heartbeat()
+    value = gcs.param_read("CTL_LATENCY")
+    assert value is not None and value.param_value == pytest.approx(0.1)
+    boat.wait_for_line("scenario fig10:tau_0.1")
+    assert boat.stop() == 0
+
+
+@pytest.mark.parametrize("spec, why", [
+    ("fig10.toml:no_such_curve", "has no curve"),
+    ("sweep_gd.toml", "sweep"),
+])
+def test_unusable_scenarios_exit_2_with_one_line(spec, why):
+    result = run_cli("--scenario", str(SIM / spec), "--out", "udpin:127.0.0.1:0")
+    assert result.returncode == 2
+    assert result.stderr.strip().count("\n") == 0 and why in result.stderr, result.stderr

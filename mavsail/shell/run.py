@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from mavsail import angles
 from mavsail.shell.clock import SpeedupClock
 from mavsail.shell.links import (
     Link,
@@ -132,8 +133,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "the Solent east of Cowes)")
     parser.add_argument("--speedup", type=_speedup_arg, default=1.0, metavar="X",
                         help="simulated time runs X times faster than the wall clock (default 1)")
-    parser.add_argument("--scenario", type=Path, default=None, metavar="FILE",
-                        help="a scenario file (sim/*.toml) choosing the boat and controller")
+    parser.add_argument("--scenario", default=None, metavar="FILE[:CURVE]",
+                        help="the boat and controller of a scenario file (sim/*.toml); :CURVE picks one "
+                             "curve of a figure by its label, e.g. sim/fig6.toml:PD")
     parser.add_argument("--params", type=Path, default=None, metavar="FILE",
                         help="load parameters from FILE (NAME VALUE lines), save them there on every change")
     parser.add_argument("--tlog", type=Path, default=None, metavar="FILE",
@@ -141,27 +143,64 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--signing-passphrase", default=None, metavar="TEXT",
                         help="sign MAVLink 2 with the key of TEXT (as MAVProxy's `signing setup TEXT`) "
                              "and drop unsigned packets")
-    parser.add_argument("--seed", type=int, default=0, help="random seed for noise and gusts (default 0)")
+    parser.add_argument("--seed", type=int, default=None,
+                        help="random seed for the controller noise (default: the scenario's, else 0)")
     parser.add_argument("--log-level", default="INFO", type=str.upper,
                         choices=["DEBUG", "INFO", "WARNING", "ERROR"], help="logging level (default INFO)")
 
 
-def _load_model(scenario: Path | None) -> Any:
-    """The yaw model of ``--scenario FILE``, or None for the vehicle's default (the paper's final model)."""
-    if scenario is None:
-        return None
-    if not scenario.is_file():
-        raise UsageError(f"--scenario {str(scenario)!r}: no such file")
+@dataclass(frozen=True)
+class LoadedScenario:
+    """What ``--scenario FILE[:CURVE]`` gives the live boat: a yaw model, its start heading, its seed."""
+
+    model: Any
+    heading_cw_deg: float
+    seed: int
+    description: str
+
+
+def load_live_scenario(spec: Path | str) -> LoadedScenario:
+    """Load ``FILE`` or ``FILE:CURVE`` (a curve label) from a scenario file for the live boat.
+
+    A file with one curve gives that curve's model; with several, ``:CURVE`` picks one by label and
+    no label gives the scenario's base model. Sweeps (many boats) are refused.
+
+    Raises
+    ------
+    UsageError
+        With one line naming the file and the problem.
+    """
+    text = str(spec)
+    path, label = Path(text), None
+    if not path.is_file() and ":" in text:
+        head, _, tail = text.rpartition(":")
+        path, label = Path(head), tail
+    if not path.is_file():
+        raise UsageError(f"--scenario {text!r}: no such file")
     try:
-        from mavsail.model import load_scenario
+        from mavsail.model.scenario import load_scenario
     except ImportError:
-        raise UsageError("--scenario: no scenario loader in this build (mavsail.model)") from None
+        raise UsageError("--scenario: no scenario loader in this build (mavsail.model.scenario)") from None
     try:
-        loaded = load_scenario(scenario)
+        scenario = load_scenario(path)
     except (OSError, ValueError) as exc:
-        raise UsageError(f"--scenario {str(scenario)!r}: {exc}") from None
-    model = getattr(loaded, "model", loaded)
-    return model
+        raise UsageError(f"--scenario: {exc}") from None
+    if scenario.sweep is not None:
+        raise UsageError(f"--scenario {str(path)!r} is a sweep of many boats; the live boat needs one "
+                         "(pick a figure's scenario, e.g. sim/fig6.toml:PD)")
+    labels = [curve.label for curve in scenario.curves]
+    if label is not None:
+        matches = [curve for curve in scenario.curves if curve.label == label]
+        if not matches:
+            raise UsageError(f"--scenario {str(path)!r} has no curve {label!r} (it has: {', '.join(labels)})")
+        model, what = matches[0].model, f"{scenario.name}:{label}"
+    elif len(scenario.curves) == 1:
+        model, what = scenario.curves[0].model, f"{scenario.name}"
+    else:
+        model, what = scenario.model, f"{scenario.name} (base model; curves: {', '.join(labels)})"
+    heading_cw_deg = angles.y1_wfn_to_heading_cw_deg(scenario.y1_0_wfn_deg)
+    return LoadedScenario(model=model, heading_cw_deg=heading_cw_deg, seed=scenario.seed,
+                          description=f"scenario {what}: {scenario.title}")
 
 
 def _connect_hint(address: LinkAddress, link: Link) -> str:
@@ -186,9 +225,12 @@ def build_boat(args: argparse.Namespace) -> tuple[Boat, list[str]]:
     """
     from mavsail.vehicle import Vehicle, VehicleConfig
 
-    home = args.home or Home(*DEFAULT_HOME)
     addresses: list[LinkAddress] = args.out or [parse_link_url(DEFAULT_OUT)]
-    model = _load_model(args.scenario)
+    scenario = load_live_scenario(args.scenario) if args.scenario is not None else None
+    home = args.home or Home(*DEFAULT_HOME)
+    if scenario is not None and args.home is None:
+        home = Home(DEFAULT_HOME[0], DEFAULT_HOME[1], DEFAULT_HOME[2], scenario.heading_cw_deg)
+    seed = args.seed if args.seed is not None else (scenario.seed if scenario is not None else 0)
     signing_key = None
     if getattr(args, "signing_passphrase", None) is not None:
         try:
@@ -220,10 +262,11 @@ def build_boat(args: argparse.Namespace) -> tuple[Boat, list[str]]:
 
     config_kwargs: dict[str, Any] = dict(
         sysid=sysid, home_lat_deg=home.lat_deg, home_lon_deg=home.lon_deg, home_alt_m=home.alt_m,
-        home_heading_cw_deg=home.heading_cw_deg % 360.0, seed=args.seed, initial_params=initial_params,
+        home_heading_cw_deg=home.heading_cw_deg % 360.0, seed=seed, initial_params=initial_params,
     )
-    if model is not None:
-        config_kwargs["model"] = model
+    if scenario is not None:
+        config_kwargs["model"] = scenario.model
+        notes.append(scenario.description)
     if initial_mission is not None:
         config_kwargs["initial_mission"] = initial_mission
     try:
