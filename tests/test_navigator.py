@@ -513,3 +513,21 @@ def test_navigator_follows_the_mission_manager_and_its_events_become_messages() 
     # an out-of-range seq is refused by the navigator's hook and changes nothing
     (warn,) = to_vehicle(M.MAVLink_mission_set_current_message(1, 1, 9), boat.t_s)
     assert warn.get_type() == "STATUSTEXT" and nav.current_seq == 4
+
+
+def test_non_finite_time_or_pose_is_refused_and_changes_nothing() -> None:
+    nav = mission_nav(SQUARE)
+    good = Pose(0.0, 0.0, 0.0, 4.0)
+    nav.start_mission(0.0, good)
+    first = nav.update(0.0, good)
+    for now_s, pose in (
+        (math.nan, good),
+        (1.0, Pose(math.nan, 0.0, 0.0, 4.0)),
+        (1.0, Pose(0.0, 0.0, math.inf, 4.0)),
+    ):
+        with pytest.raises(NavigatorError):
+            nav.update(now_s, pose)
+        with pytest.raises(NavigatorError):
+            nav.start_rtl(now_s, pose)
+    assert nav.activity == "mission" and nav.current_seq == 1 and nav.target_ne == pytest.approx((200.0, 0.0))
+    assert nav.update(0.1, good).heading_cw_deg == pytest.approx(first.heading_cw_deg)

@@ -436,6 +436,7 @@ class Navigator:
         Returns False (and changes nothing) when there is no mission to run; the vehicle should then refuse
         the mode change, as ArduPilot does.
         """
+        _check_pose(now_s, pose)
         if len(self._items) <= 1:
             return False
         if self._mission_state == MISSION_STATE_COMPLETE or not 1 <= self.current_seq < len(self._items):
@@ -476,6 +477,7 @@ class Navigator:
 
     def start_rtl(self, now_s: float, pose: Pose) -> None:
         """Enter RTL: sail to the nearest of home and the rally points, then circle it."""
+        _check_pose(now_s, pose)
         self.activity = "rtl"
         tn, te = self._rtl_point(pose)
         self._task = self._leg_task(
@@ -500,6 +502,7 @@ class Navigator:
         NavigatorError
             For a non-finite centre or a radius outside [1, 10000] m; nothing changes then.
         """
+        _check_pose(now_s, pose)
         r = self.params.loiter_radius_m if radius_m is None else radius_m
         if not 1.0 <= r <= 10_000.0:
             raise NavigatorError(f"loiter radius must be in [1, 10000] m, got {r!r}")
@@ -530,6 +533,7 @@ class Navigator:
 
     def start_guided_ne(self, now_s: float, pose: Pose, target_n: float, target_e: float) -> None:
         """As :meth:`start_guided`, with the target in north/east metres (SET_POSITION_TARGET_LOCAL_NED)."""
+        _check_pose(now_s, pose)
         if not (math.isfinite(target_n) and math.isfinite(target_e)):
             raise NavigatorError(f"target must be finite, got {target_n!r}, {target_e!r}")
         self.activity = "guided"
@@ -557,7 +561,13 @@ class Navigator:
 
         Call it at the control rate (every physics step or, cheaper, 10-50 Hz) in every mode: outside the
         navigator's activities it only checks the fence.
+
+        Raises
+        ------
+        NavigatorError
+            For a non-finite time or pose; nothing changes then.
         """
+        _check_pose(now_s, pose)
         ev = self._events
         if self.activity == "mission" and self._restart_here:
             self._restart_here = False
@@ -902,3 +912,14 @@ class Navigator:
 
 _LEG_MIN_M = 0.5
 """A leg shorter than this is sailed as "head for the point" (no line to follow)."""
+
+
+def _check_pose(now_s: float, pose: Pose) -> None:
+    if not (
+        math.isfinite(now_s)
+        and math.isfinite(pose.north_m)
+        and math.isfinite(pose.east_m)
+        and math.isfinite(pose.heading_cw_deg)
+        and math.isfinite(pose.speed_m_s)
+    ):
+        raise NavigatorError(f"time and pose must be finite, got {now_s!r}, {pose!r}")
