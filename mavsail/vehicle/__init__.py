@@ -1,0 +1,10 @@
+"""The sans-I/O vehicle: an ArduPilot Rover boat fed decoded MAVLink messages and the time (layer 2).
+
+``from mavsail.vehicle import Vehicle, VehicleConfig``; see :mod:`mavsail.vehicle.vehicle` for the contract.
+"""
+
+from mavsail.vehicle.config import VehicleConfig
+from mavsail.vehicle.params import PARAMS, ParamError, ParamSpec, markdown_table
+from mavsail.vehicle.vehicle import Outgoing, Vehicle
+
+__all__ = ["Outgoing", "PARAMS", "ParamError", "ParamSpec", "Vehicle", "VehicleConfig", "markdown_table"]

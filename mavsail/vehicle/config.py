@@ -1,0 +1,81 @@
+"""What a vehicle is built from: identity, home, the yaw model, seed, physics step, saved parameters."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+from mavsail import geo
+
+#: default home: open water in the Solent, north of Cowes (Isle of Wight)
+DEFAULT_HOME_LAT_DEG = 50.7850
+DEFAULT_HOME_LON_DEG = -1.2850
+
+
+def _default_model() -> Any:
+    from mavsail.model import final_model
+
+    return final_model("rudder")
+
+
+@dataclass(frozen=True)
+class VehicleConfig:
+    """Everything a :class:`~mavsail.vehicle.Vehicle` is built from; validated on construction.
+
+    Parameters
+    ----------
+    sysid : int
+        MAVLink system id (1..255); ``SYSID_THISMAV`` in ``initial_params`` overrides it.
+    home_lat_deg, home_lon_deg, home_alt_m : float
+        Home position, also the origin of the local tangent plane (never 0, 0: GCSs read that as no fix).
+    home_heading_cw_deg : float
+        Compass heading the boat starts on.
+    model : mavsail.model.YawModel
+        The paper's yaw model; default ``final_model("rudder")`` (eq. 19 as coded in appendix 5.2,
+        the limit on the rudder angle). Its values are the starting values of the model parameters.
+    seed : int or None
+        Seed of the controller-noise generator (eq. 17); the same seed and inputs give the same run.
+    physics_dt_s : float
+        Fixed physics step (0.005 s = 200 Hz).
+    initial_params : Mapping[str, float]
+        Saved parameter values applied at start; bad entries are reported (log and STATUSTEXT), not fatal.
+    initial_mission : Mapping or None
+        A saved ``Vehicle.mission_state()`` to restore (issue 4).
+    """
+
+    sysid: int = 1
+    home_lat_deg: float = DEFAULT_HOME_LAT_DEG
+    home_lon_deg: float = DEFAULT_HOME_LON_DEG
+    home_alt_m: float = 0.0
+    home_heading_cw_deg: float = 0.0
+    model: Any = field(default_factory=_default_model)
+    seed: int | None = 0
+    physics_dt_s: float = 0.005
+    initial_params: Mapping[str, float] = field(default_factory=dict)
+    initial_mission: Mapping[str, Any] | None = None
+
+    def __post_init__(self) -> None:
+        if isinstance(self.sysid, bool) or not isinstance(self.sysid, int) or not 1 <= self.sysid <= 255:
+            raise ValueError(f"sysid must be an integer in 1..255, got {self.sysid!r}")
+        for name in ("home_lat_deg", "home_lon_deg", "home_alt_m", "home_heading_cw_deg", "physics_dt_s"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"{name} must be a finite number, got {value!r}")
+        geo.LocalTangentPlane(self.home_lat_deg, self.home_lon_deg)  # raises ValueError when out of range
+        if self.home_lat_deg == 0.0 and self.home_lon_deg == 0.0:
+            raise ValueError("home must not be 0,0: ground stations read that position as 'no GPS fix'")
+        if not 0.0 < self.physics_dt_s <= 0.05:
+            raise ValueError(f"physics_dt_s must be in (0, 0.05] s, got {self.physics_dt_s!r}")
+        if self.seed is not None and (isinstance(self.seed, bool) or not isinstance(self.seed, int)):
+            raise ValueError(f"seed must be an integer or None, got {self.seed!r}")
+        for part in ("boat", "env", "controller"):
+            if not hasattr(self.model, part):
+                raise ValueError(f"model must be a mavsail.model.YawModel (no .{part})")
+        if not isinstance(self.initial_params, Mapping):
+            raise ValueError("initial_params must be a mapping of parameter name to value")
+        object.__setattr__(self, "initial_params", MappingProxyType(dict(self.initial_params)))
+        if self.initial_mission is not None and not isinstance(self.initial_mission, Mapping):
+            raise ValueError("initial_mission must be a mapping (a saved Vehicle.mission_state()) or None")

@@ -1,0 +1,121 @@
+"""Telemetry stream intervals in simulated time: defaults, SET_MESSAGE_INTERVAL, REQUEST_DATA_STREAM groups.
+
+A stream is one message id sent every ``interval_s`` of simulated time; ``math.inf`` means off. Defaults are
+chosen so a ground station that asks for nothing still sees everything it draws (HEARTBEAT 1 Hz, ATTITUDE
+10 Hz, position and HUD 5 Hz, status 1-2 Hz). What a ground station asks for overrides them, for every link
+at once (ArduPilot keeps one set per serial port; mavsail keeps one per boat).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+#: fastest stream the vehicle sends, seconds (50 Hz, ArduPilot's usual ceiling for a GCS link)
+MIN_INTERVAL_S = 0.02
+
+#: default interval of every streamed message, seconds of simulated time
+DEFAULT_INTERVALS_S: dict[int, float] = {
+    mavlink.MAVLINK_MSG_ID_HEARTBEAT: 1.0,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE: 0.1,
+    mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 0.2,
+    mavlink.MAVLINK_MSG_ID_VFR_HUD: 0.2,
+    mavlink.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
+    mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: 0.5,
+    mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 0.5,
+    mavlink.MAVLINK_MSG_ID_RC_CHANNELS: 0.5,
+    mavlink.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT: 0.5,
+    mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,
+    mavlink.MAVLINK_MSG_ID_HOME_POSITION: 5.0,
+    mavlink.MAVLINK_MSG_ID_SYSTEM_TIME: 1.0,
+}
+
+#: ArduPilot's stream groups (Rover's GCS_Mavlink.cpp STREAM_* tables), restricted to what mavsail sends
+DATA_STREAM_GROUPS: dict[int, tuple[int, ...]] = {
+    mavlink.MAV_DATA_STREAM_EXTENDED_STATUS: (
+        mavlink.MAVLINK_MSG_ID_SYS_STATUS,
+        mavlink.MAVLINK_MSG_ID_GPS_RAW_INT,
+        mavlink.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT,
+        mavlink.MAVLINK_MSG_ID_MISSION_CURRENT,
+    ),
+    mavlink.MAV_DATA_STREAM_POSITION: (mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,),
+    mavlink.MAV_DATA_STREAM_RC_CHANNELS: (
+        mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,
+        mavlink.MAVLINK_MSG_ID_RC_CHANNELS,
+    ),
+    mavlink.MAV_DATA_STREAM_EXTRA1: (mavlink.MAVLINK_MSG_ID_ATTITUDE,),
+    mavlink.MAV_DATA_STREAM_EXTRA2: (mavlink.MAVLINK_MSG_ID_VFR_HUD,),
+    mavlink.MAV_DATA_STREAM_EXTRA3: (mavlink.MAVLINK_MSG_ID_SYSTEM_TIME,),
+}
+
+
+def group_members(stream_id: int) -> tuple[int, ...]:
+    """Message ids of a REQUEST_DATA_STREAM group; MAV_DATA_STREAM_ALL (0) is every group; unknown: none."""
+    if stream_id == mavlink.MAV_DATA_STREAM_ALL:
+        return tuple(m for members in DATA_STREAM_GROUPS.values() for m in members)
+    return DATA_STREAM_GROUPS.get(stream_id, ())
+
+
+@dataclass
+class Stream:
+    """One periodic message: its id, current interval (inf = off), and when it is next due."""
+
+    msg_id: int
+    interval_s: float
+    next_s: float
+
+    def reschedule(self, now_s: float) -> None:
+        """Move ``next_s`` one interval on, without bunching after a stall (skip, never burst)."""
+        nxt = self.next_s + self.interval_s
+        self.next_s = nxt if nxt > now_s else now_s + self.interval_s
+
+
+class StreamTable:
+    """The streams of one vehicle, keyed by message id, in simulated time."""
+
+    def __init__(self, now_s: float) -> None:
+        self.streams: dict[int, Stream] = {
+            msg_id: Stream(msg_id, interval, now_s) for msg_id, interval in DEFAULT_INTERVALS_S.items()
+        }
+        # ordered so HEARTBEAT goes first when several are due together
+        self._ordered = list(self.streams.values())
+
+    def is_streamable(self, msg_id: int) -> bool:
+        """True for the message ids this vehicle can stream."""
+        return msg_id in self.streams
+
+    def set_interval(self, msg_id: int, interval_s: float, now_s: float) -> float:
+        """Set one stream's interval (``inf`` = off, at least :data:`MIN_INTERVAL_S`); return it."""
+        stream = self.streams[msg_id]
+        if interval_s != math.inf:
+            interval_s = max(interval_s, MIN_INTERVAL_S)
+        was_off = stream.interval_s == math.inf
+        stream.interval_s = interval_s
+        if interval_s == math.inf:
+            stream.next_s = math.inf
+        elif was_off or stream.next_s > now_s + interval_s:
+            stream.next_s = now_s
+        return interval_s
+
+    def reset(self, msg_id: int, now_s: float) -> float:
+        """Back to the default interval; return it."""
+        return self.set_interval(msg_id, DEFAULT_INTERVALS_S[msg_id], now_s)
+
+    def interval_s(self, msg_id: int) -> float:
+        """The current interval of a stream (inf = off)."""
+        return self.streams[msg_id].interval_s
+
+    def due(self, now_s: float) -> list[int]:
+        """Message ids due by ``now_s``, each rescheduled one interval on."""
+        out = []
+        for stream in self._ordered:
+            if stream.next_s <= now_s:
+                out.append(stream.msg_id)
+                stream.reschedule(now_s)
+        return out
+
+    def next_deadline(self) -> float:
+        """Earliest time any stream is due."""
+        return min(stream.next_s for stream in self._ordered)

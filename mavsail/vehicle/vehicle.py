@@ -1,0 +1,1310 @@
+"""The sans-I/O boat: fed decoded MAVLink messages and the time, it steps the yaw model and says what to send.
+
+:class:`Vehicle` is an ArduPilot Rover boat as ground stations see it (MAVLINK.md): HEARTBEAT identity,
+modes (:mod:`mavsail.vehicle.modes`), arming, the parameter protocol (:mod:`mavsail.vehicle.params`),
+commands with exactly one COMMAND_ACK each, telemetry streams in simulated time
+(:mod:`mavsail.vehicle.streams`), GUIDED heading targets and the GCS failsafe.
+It never touches a socket or a clock: the shell calls
+:meth:`Vehicle.receive` for each decoded message, :meth:`Vehicle.poll` at :meth:`Vehicle.next_deadline`, and
+sends the returned ``(link, message)`` pairs (``link`` None = every link).
+
+Physics: one :class:`mavsail.model.YawStepper` at ``physics_dt_s``, stepped lazily up to each call's time;
+the mode's heading set point is refreshed at 50 Hz (:data:`GUIDANCE_PERIOD_S`), the position integrated each
+step on the tangent plane around home from the speed and the compass heading.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from mavsail import angles, geo
+from mavsail.vehicle import modes as modes_mod
+from mavsail.vehicle import params as params_mod
+from mavsail.vehicle.config import VehicleConfig
+from mavsail.vehicle.streams import StreamTable, group_members
+
+log = logging.getLogger(__name__)
+
+Outgoing = tuple[int | None, mavlink.MAVLink_message]
+
+#: how often the mode's heading set point is recomputed, seconds of simulated time
+GUIDANCE_PERIOD_S = 0.02
+#: PARAM_REQUEST_LIST sends this many PARAM_VALUEs per PARAM_BURST_PERIOD_S (paced, as ArduPilot does)
+PARAM_BURST = 10
+PARAM_BURST_PERIOD_S = 0.005
+
+ARM_MAGIC_FORCE = 2989
+DISARM_MAGIC_FORCE = 21196
+
+MAV_COMP_ID_AUTOPILOT1 = mavlink.MAV_COMP_ID_AUTOPILOT1
+_ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
+_DENIED = mavlink.MAV_RESULT_DENIED
+_FAILED = mavlink.MAV_RESULT_FAILED
+_UNSUPPORTED = mavlink.MAV_RESULT_UNSUPPORTED
+
+CAPABILITIES = (
+    mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+    | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
+    | mavlink.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
+    | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+    | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
+)
+#: reported as ArduPilot 4.5.0 official (major << 24 | minor << 16 | patch << 8 | FIRMWARE_VERSION_TYPE)
+FLIGHT_SW_VERSION = (4 << 24) | (5 << 16) | (0 << 8) | mavlink.FIRMWARE_VERSION_TYPE_OFFICIAL
+
+_SENSORS = (
+    mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO
+    | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+    | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG
+    | mavlink.MAV_SYS_STATUS_SENSOR_GPS
+    | mavlink.MAV_SYS_STATUS_AHRS
+)
+_PREARM = mavlink.MAV_SYS_STATUS_PREARM_CHECK
+
+_MISSION_MSG_TYPES = frozenset(
+    {
+        "MISSION_COUNT",
+        "MISSION_REQUEST_LIST",
+        "MISSION_REQUEST_INT",
+        "MISSION_REQUEST",
+        "MISSION_ITEM",
+        "MISSION_ITEM_INT",
+        "MISSION_ACK",
+        "MISSION_CLEAR_ALL",
+        "MISSION_SET_CURRENT",
+        "MISSION_WRITE_PARTIAL_LIST",
+        "MISSION_REQUEST_PARTIAL_LIST",
+    }
+)
+
+# MAVFTP (FILE_TRANSFER_PROTOCOL payload): opcodes and error codes mavsail needs to refuse every request
+_FTP_RSP_NAK = 129
+_FTP_ERR_FILE_NOT_FOUND = 10
+_FTP_ERR_UNKNOWN_COMMAND = 7
+_FTP_OPEN_OPCODES = frozenset({3, 4, 6, 11, 12})  # list, open read-only, create, open write-only, ...
+
+
+def _finite(*values: float) -> bool:
+    return all(isinstance(v, (int, float)) and math.isfinite(v) for v in values)
+
+
+class _Command:
+    """A COMMAND_LONG or COMMAND_INT with its parameters in one shape (``x``/``y`` as degrees when global)."""
+
+    __slots__ = ("command", "p1", "p2", "p3", "p4", "p5", "p6", "p7", "is_int", "frame", "msg")
+
+    def __init__(self, msg: Any) -> None:
+        self.msg = msg
+        self.command = int(msg.command)
+        self.p1, self.p2, self.p3, self.p4 = (
+            float(msg.param1),
+            float(msg.param2),
+            float(msg.param3),
+            float(msg.param4),
+        )
+        self.is_int = msg.get_type() == "COMMAND_INT"
+        if self.is_int:
+            self.frame = int(msg.frame)
+            self.p5, self.p6, self.p7 = float(msg.x), float(msg.y), float(msg.z)
+        else:
+            self.frame = mavlink.MAV_FRAME_GLOBAL
+            self.p5, self.p6, self.p7 = float(msg.param5), float(msg.param6), float(msg.param7)
+
+    def lat_lon_deg(self) -> tuple[float, float]:
+        """Latitude and longitude of a location command (COMMAND_INT carries them as degrees * 1e7)."""
+        if self.is_int:
+            return self.p5 / 1e7, self.p6 / 1e7
+        return self.p5, self.p6
+
+
+class Vehicle:
+    """An ArduPilot-Rover-like sailing boat steered by the paper's PD rudder law, with no I/O of its own.
+
+    Parameters
+    ----------
+    config : VehicleConfig
+        Identity, home, model, seed, physics step and saved parameters.
+    now_s : float
+        The simulated time of boot; every later call passes a time on the same clock.
+    """
+
+    def __init__(self, config: VehicleConfig, now_s: float) -> None:
+        from mavsail.model import YawStepper
+
+        if not _finite(now_s):
+            raise ValueError(f"now_s must be finite, got {now_s!r}")
+        self.config = config
+        self._boot_s = float(now_s)
+        self._last_now_s = float(now_s)
+        self._dt_s = float(config.physics_dt_s)
+        self._steps = 0
+        self._guidance_every = max(1, round(GUIDANCE_PERIOD_S / self._dt_s))
+        self._next_guidance_step = 0
+        self._pending: list[Outgoing] = []
+        self.counters: dict[str, int] = {
+            "received": 0,
+            "ignored_other_target": 0,
+            "handler_errors": 0,
+            "unhandled": 0,
+        }
+        self.rejected_params: list[tuple[str, str]] = []
+
+        # --- parameters: the table's defaults, then the model's values, then the saved file
+        self._param_values: list[float] = [spec.default for spec in params_mod.PARAMS]
+        self._model = config.model
+        for spec in params_mod.MODEL_PARAMS:
+            try:
+                self._param_values[params_mod.PARAM_INDEX[spec.name]] = spec.value_from_model(config.model)
+            except (AttributeError, KeyError, TypeError, ValueError) as exc:
+                log.warning("model has no usable %s (%s); using the table default", spec.name, exc)
+        self._set_raw("SYSID_THISMAV", float(config.sysid))
+        self.params_version = 0
+        self._apply_initial_params(config.initial_params)
+        self._model = self._model_from_params(self._model)
+
+        # --- geometry and physics
+        self.plane = geo.LocalTangentPlane(config.home_lat_deg, config.home_lon_deg)
+        self.home_lat_deg = float(config.home_lat_deg)
+        self.home_lon_deg = float(config.home_lon_deg)
+        self.home_alt_m = float(config.home_alt_m)
+        self._north_m = 0.0
+        self._east_m = 0.0
+        self._speed_m_s = float(self._model.boat.speed_m_s)
+        y1_0 = angles.heading_cw_to_y1_wfn_deg(config.home_heading_cw_deg)
+        self._stepper = YawStepper(
+            self._model,
+            self._dt_s,
+            y1_wfn_deg=y1_0,
+            rate_wfn_deg_s=0.0,
+            rng=np.random.default_rng(config.seed),
+            t_s=0.0,
+        )
+        self.state = modes_mod.BoatState(self.plane)
+        self._use_rudder = True
+        self._rudder_cmd_left_deg = 0.0
+        self._setpoint_wfn_deg = y1_0
+        self._manual_rudder_left_deg = 0.0
+        self._manual_pwm = 1500
+        self._manual_until_s = -math.inf
+        self._refresh_state(self._boot_s)
+
+        # --- modes and arming
+        self._modes: dict[int, modes_mod.Mode] = {
+            n: cls(self.state) for n, cls in modes_mod.MODE_CLASSES.items()
+        }
+        self.armed = False
+        initial = int(self._param("INITIAL_MODE"))
+        self._mode = self._modes.get(initial, self._modes[modes_mod.ROVER_MODE_NUMBERS["MANUAL"]])
+        self._mode.enter(self._boot_s)
+        self._apply_guided_timeout()
+
+        # --- failsafe, streams, parameter streaming, time
+        self._gcs_last_s: float | None = None
+        self.failsafe = False
+        self.streams = StreamTable(self._boot_s)
+        self._param_queues: dict[int, tuple[int, float]] = {}  # link -> (next index, next send time)
+        self._unix_offset_us: int | None = None
+
+        # --- missions (issue 4): the missions engineer's MissionManager if present
+        self.mission: Any = None
+        try:
+            from mavsail.vehicle.mission import MissionManager
+        except ImportError:
+            log.info("mavsail.vehicle.mission not available: mission lists answered with count 0")
+        else:
+            self.mission = self._restore_mission(MissionManager, config.initial_mission)
+            self.mission.set_home(self.home_lat_deg, self.home_lon_deg, self.home_alt_m)
+            self.mission.on_guided_target = self._guided_waypoint
+
+        self._handlers: dict[str, Callable[[Any, float, int, list[Outgoing]], None]] = {
+            "HEARTBEAT": self._on_heartbeat,
+            "COMMAND_LONG": self._on_command,
+            "COMMAND_INT": self._on_command,
+            "SET_MODE": self._on_set_mode,
+            "PARAM_REQUEST_LIST": self._on_param_request_list,
+            "PARAM_REQUEST_READ": self._on_param_request_read,
+            "PARAM_SET": self._on_param_set,
+            "REQUEST_DATA_STREAM": self._on_request_data_stream,
+            "FILE_TRANSFER_PROTOCOL": self._on_ftp,
+            "TIMESYNC": self._on_timesync,
+            "PING": self._on_ping,
+            "SYSTEM_TIME": self._on_system_time,
+            "SET_ATTITUDE_TARGET": self._on_set_attitude_target,
+            "SET_POSITION_TARGET_LOCAL_NED": self._on_set_position_target_local,
+            "SET_POSITION_TARGET_GLOBAL_INT": self._on_set_position_target_global,
+            "RC_CHANNELS_OVERRIDE": self._on_rc_override,
+            "MANUAL_CONTROL": self._on_manual_control,
+        }
+        for name in _MISSION_MSG_TYPES:
+            self._handlers[name] = self._on_mission
+        self._commands: dict[int, Callable[[_Command, float, list[Outgoing]], int]] = {
+            mavlink.MAV_CMD_DO_SET_MODE: self._cmd_do_set_mode,
+            mavlink.MAV_CMD_COMPONENT_ARM_DISARM: self._cmd_arm_disarm,
+            mavlink.MAV_CMD_CONDITION_YAW: self._cmd_condition_yaw,
+            mavlink.MAV_CMD_NAV_SET_YAW_SPEED: self._cmd_nav_set_yaw_speed,
+            mavlink.MAV_CMD_DO_CHANGE_SPEED: self._cmd_do_change_speed,
+            mavlink.MAV_CMD_DO_REPOSITION: self._cmd_do_reposition,
+            mavlink.MAV_CMD_DO_SET_HOME: self._cmd_do_set_home,
+            mavlink.MAV_CMD_REQUEST_MESSAGE: self._cmd_request_message,
+            mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self._cmd_request_capabilities,
+            mavlink.MAV_CMD_SET_MESSAGE_INTERVAL: self._cmd_set_message_interval,
+            mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: self._cmd_get_message_interval,
+            mavlink.MAV_CMD_GET_HOME_POSITION: self._cmd_get_home_position,
+            mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH: self._cmd_rtl,
+        }
+
+    # =====================================================================================================
+    # public API
+    # =====================================================================================================
+    @property
+    def sysid(self) -> int:
+        """The MAVLink system id the shell packs outgoing messages with (follows SYSID_THISMAV)."""
+        return int(self._param("SYSID_THISMAV"))
+
+    @property
+    def mode_number(self) -> int:
+        """The current ArduPilot Rover mode number (HEARTBEAT custom_mode)."""
+        return self._mode.number
+
+    @property
+    def mode_name(self) -> str:
+        """The current mode's name (MANUAL, HOLD, GUIDED ...)."""
+        return self._mode.name
+
+    @property
+    def mode(self) -> modes_mod.Mode:
+        """The current mode object."""
+        return self._mode
+
+    @property
+    def model(self) -> Any:
+        """The yaw model the physics runs now (parameters applied)."""
+        return self._model
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time the physics has reached."""
+        return self._boot_s + self._steps * self._dt_s
+
+    @property
+    def heading_cw_deg(self) -> float:
+        """Compass heading of the boat now, degrees clockwise from north in [0, 360)."""
+        return angles.y1_wfn_to_heading_cw_deg(self._stepper.y1_wfn_deg)
+
+    @property
+    def yaw_rate_cw_deg_s(self) -> float:
+        """Yaw rate, degrees per second clockwise."""
+        return angles.rate_wfn_to_cw_deg_s(self._stepper.rate_wfn_deg_s)
+
+    @property
+    def rudder_left_deg(self) -> float:
+        """The rudder angle the last physics step applied (positive left, the paper's convention)."""
+        return self._stepper.rudder_left_deg
+
+    @property
+    def position_ne_m(self) -> tuple[float, float]:
+        """North and east metres from the tangent-plane origin (the first home)."""
+        return self._north_m, self._east_m
+
+    @property
+    def lat_lon_deg(self) -> tuple[float, float]:
+        """Latitude and longitude of the boat now."""
+        return self.plane.to_lat_lon(self._north_m, self._east_m)
+
+    @property
+    def speed_m_s(self) -> float:
+        """Speed through the water (and over the ground: no current), metres per second."""
+        return self._speed_m_s
+
+    def param_values(self) -> dict[str, float]:
+        """Every parameter's current value by name (what the shell saves to the params file)."""
+        return {spec.name: self._param_values[i] for i, spec in enumerate(params_mod.PARAMS)}
+
+    def mission_state(self) -> dict:
+        """The mission as a JSON-able dict, for ``VehicleConfig.initial_mission`` on restart (issue 4)."""
+        if self.mission is not None:
+            return dict(self.mission.to_dict())
+        return {}
+
+    def _restore_mission(self, manager_cls: Any, saved: Any) -> Any:
+        if saved is not None:
+            try:
+                return manager_cls.from_dict(dict(saved), sysid=self.sysid, compid=MAV_COMP_ID_AUTOPILOT1)
+            except (TypeError, ValueError) as exc:  # MissionError is a ValueError
+                log.warning("saved mission not restored: %s", exc)
+                self._statustext(mavlink.MAV_SEVERITY_WARNING, "Saved mission not restored")
+        return manager_cls(sysid=self.sysid, compid=MAV_COMP_ID_AUTOPILOT1)
+
+    def _guided_waypoint(self, lat_deg: float, lon_deg: float) -> bool:
+        """ArduPilot's 'guided waypoint' (MISSION_ITEM_INT with current=2): go there when in GUIDED."""
+        guided = self._guided()
+        if guided is None or not self._valid_lat_lon(lat_deg, lon_deg):
+            return False
+        north_m, east_m = self.plane.to_ne(lat_deg, lon_deg)
+        guided.set_position(north_m, east_m, self._last_now_s)
+        self._next_guidance_step = self._steps
+        return True
+
+    def receive(self, msg: Any, now_s: float, link: int = 0) -> list[Outgoing]:
+        """Handle one decoded message that arrived on ``link``; return replies. Never raises on content."""
+        out: list[Outgoing] = []
+        try:
+            self._advance(now_s)
+            now_s = self._last_now_s
+            out.extend(self._pending)
+            self._pending.clear()
+            self.counters["received"] += 1
+            mtype = msg.get_type()
+            handler = self._handlers.get(mtype)
+            if handler is None:
+                self.counters["unhandled"] += 1
+                return out
+            if not self._is_for_me(msg):
+                self.counters["ignored_other_target"] += 1
+                return out
+            handler(msg, now_s, link, out)
+        except Exception:  # a bad message must never stop the loop
+            self.counters["handler_errors"] += 1
+            log.exception("error handling %r from link %s", getattr(msg, "get_type", lambda: "?")(), link)
+        if self._pending:
+            out.extend(self._pending)
+            self._pending.clear()
+        return out
+
+    def poll(self, now_s: float) -> list[Outgoing]:
+        """Advance physics to ``now_s``, run the timers and return the telemetry due by then."""
+        self._advance(now_s)
+        now_s = self._last_now_s
+        out = self._pending
+        self._pending = []
+        self._run_timers(now_s, out)
+        for msg_id in self.streams.due(now_s):
+            msg = self._build(msg_id, now_s)
+            if msg is not None:
+                out.append((None, msg))
+        return out
+
+    def next_deadline(self) -> float:
+        """Earliest simulated time at which :meth:`poll` has something to send or do."""
+        deadline = self.streams.next_deadline()
+        if self._pending:
+            return self._last_now_s
+        for _, t in self._param_queues.values():
+            deadline = min(deadline, t)
+        deadline = min(deadline, self._mode.next_deadline())
+        fs = self._failsafe_deadline()
+        if fs < deadline:
+            deadline = fs
+        if self.mission is not None:
+            mission_deadline = self.mission.next_deadline()
+            if mission_deadline is not None and mission_deadline < deadline:
+                deadline = mission_deadline
+        return deadline
+
+    # =====================================================================================================
+    # physics
+    # =====================================================================================================
+    def _advance(self, now_s: float) -> None:
+        """Step physics in fixed steps up to ``now_s`` (time never runs backwards)."""
+        if not now_s > self._last_now_s:  # also refuses NaN
+            return
+        self._last_now_s = now_s
+        target = int((now_s - self._boot_s) / self._dt_s + 1e-9)
+        steps = self._steps
+        if target <= steps:
+            return
+        stepper = self._stepper
+        dt = self._dt_s
+        to_cw = angles.y1_wfn_to_heading_cw_deg
+        cos, sin, radians = math.cos, math.sin, math.radians
+        north, east = self._north_m, self._east_m
+        while steps < target:
+            if steps >= self._next_guidance_step:
+                self._steps = steps
+                self._north_m, self._east_m = north, east
+                self._guidance(self._boot_s + steps * dt)
+                self._next_guidance_step = steps + self._guidance_every
+            # the set point / rudder stay fixed between guidance updates; speed changes only there too
+            v_dt = self._speed_m_s * dt
+            nxt = min(target, self._next_guidance_step)
+            if self._use_rudder:
+                rudder = self._rudder_cmd_left_deg
+                step_rudder = stepper.step_rudder
+                while steps < nxt:
+                    step_rudder(rudder)
+                    h = radians(to_cw(stepper.y1_wfn_deg))
+                    north += v_dt * cos(h)
+                    east += v_dt * sin(h)
+                    steps += 1
+            else:
+                sp = self._setpoint_wfn_deg
+                step = stepper.step
+                while steps < nxt:
+                    step(sp)
+                    h = radians(to_cw(stepper.y1_wfn_deg))
+                    north += v_dt * cos(h)
+                    east += v_dt * sin(h)
+                    steps += 1
+        self._steps = steps
+        self._north_m, self._east_m = north, east
+        self._refresh_state(self._boot_s + steps * dt)
+
+    def _refresh_state(self, t_s: float) -> None:
+        st = self.state
+        st.t_s = t_s
+        st.y1_wfn_deg = self._stepper.y1_wfn_deg
+        st.rate_wfn_deg_s = self._stepper.rate_wfn_deg_s
+        st.heading_cw_deg = angles.y1_wfn_to_heading_cw_deg(st.y1_wfn_deg)
+        st.north_m = self._north_m
+        st.east_m = self._east_m
+        st.speed_m_s = self._speed_m_s
+
+    def _guidance(self, t_s: float) -> None:
+        """Once per guidance period: ask the mode for its set point, or take the pilot's rudder."""
+        self._refresh_state(t_s)
+        if not self.armed:
+            self._use_rudder = True
+            self._rudder_cmd_left_deg = 0.0
+            return
+        sp = self._mode.setpoint_wfn_deg(t_s)
+        if sp is None:
+            self._use_rudder = True
+            self._rudder_cmd_left_deg = self._manual_rudder_left_deg if t_s < self._manual_until_s else 0.0
+        else:
+            self._use_rudder = False
+            self._setpoint_wfn_deg = sp
+
+    def _set_model(self, model: Any) -> None:
+        self._model = model
+        self._stepper.set_model(model)
+
+    # =====================================================================================================
+    # parameters
+    # =====================================================================================================
+    def _param(self, name: str) -> float:
+        return self._param_values[params_mod.PARAM_INDEX[name]]
+
+    def _set_raw(self, name: str, value: float) -> None:
+        self._param_values[params_mod.PARAM_INDEX[name]] = float(value)
+
+    def _model_from_params(self, model: Any) -> Any:
+        for spec in params_mod.MODEL_PARAMS:
+            try:
+                model = params_mod.model_with(model, spec, self._param(spec.name))
+            except (AttributeError, TypeError, ValueError) as exc:
+                log.warning("cannot apply %s to the model: %s", spec.name, exc)
+        return model
+
+    def _apply_initial_params(self, initial: Any) -> None:
+        for name, value in initial.items():
+            spec = params_mod.PARAM_SPECS.get(name) if isinstance(name, str) else None
+            if spec is None:
+                self.rejected_params.append((str(name), "unknown parameter"))
+                continue
+            try:
+                fvalue = float(value)
+            except (TypeError, ValueError):
+                self.rejected_params.append((name, f"{value!r} is not a number"))
+                continue
+            reason = spec.check(fvalue)
+            if reason is None and spec.model_path is not None:
+                try:
+                    params_mod.model_with(self._model, spec, fvalue)
+                except (AttributeError, TypeError, ValueError) as exc:
+                    reason = str(exc)
+            if reason is not None:
+                self.rejected_params.append((name, reason))
+                continue
+            self._set_raw(name, fvalue)
+        for name, reason in self.rejected_params:
+            log.warning("saved parameter %s refused: %s", name, reason)
+            self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Param {name} refused: {reason}")
+
+    def set_param(self, name: str, value: float, now_s: float | None = None) -> str | None:
+        """Set a parameter as PARAM_SET does; return None when accepted or the reason it was refused."""
+        spec = params_mod.PARAM_SPECS.get(name)
+        if spec is None:
+            return "unknown parameter"
+        reason = spec.check(value)
+        if reason is not None:
+            return reason
+        value = float(value)
+        old = self._param(name)
+        if value == old:
+            return None
+        new_model = None
+        if spec.model_path is not None:
+            try:
+                new_model = params_mod.model_with(self._model, spec, value)
+            except (AttributeError, TypeError, ValueError) as exc:
+                return str(exc)
+        self._set_raw(name, value)
+        self.params_version += 1
+        if new_model is not None:
+            if name == "CRUISE_SPEED":
+                self._speed_m_s = value
+            self._set_model(new_model)
+        elif name == "GUID_TIMEOUT":
+            self._apply_guided_timeout()
+        elif name == "SYSID_THISMAV" and self.mission is not None:
+            self.mission.sysid = int(value)
+        elif name == "FS_GCS_ENABLE" and value == 0 and self.failsafe:
+            self._clear_failsafe()
+        return None
+
+    def _apply_guided_timeout(self) -> None:
+        guided = self._modes.get(modes_mod.ROVER_MODE_NUMBERS["GUIDED"])
+        if isinstance(guided, modes_mod.GuidedMode):
+            guided.timeout_s = self._param("GUID_TIMEOUT")
+
+    def _param_value_msg(self, index: int) -> Any:
+        spec = params_mod.PARAMS[index]
+        return mavlink.MAVLink_param_value_message(
+            spec.name.encode("ascii"),
+            self._param_values[index],
+            spec.param_type,
+            len(params_mod.PARAMS),
+            index,
+        )
+
+    def _on_param_request_list(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
+        self._param_queues[link] = (0, now_s)
+        self._run_param_queues(now_s, out)
+
+    def _run_param_queues(self, now_s: float, out: list[Outgoing]) -> None:
+        count = len(params_mod.PARAMS)
+        for link, (index, due_s) in list(self._param_queues.items()):
+            if due_s > now_s:
+                continue
+            stop = min(count, index + PARAM_BURST)
+            for i in range(index, stop):
+                out.append((link, self._param_value_msg(i)))
+            if stop >= count:
+                del self._param_queues[link]
+            else:
+                self._param_queues[link] = (stop, now_s + PARAM_BURST_PERIOD_S)
+
+    @staticmethod
+    def _param_name(raw: Any) -> str:
+        if isinstance(raw, bytes):
+            raw = raw.split(b"\x00", 1)[0].decode("ascii", errors="replace")
+        return str(raw).split("\x00", 1)[0]
+
+    def _on_param_request_read(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
+        index = int(msg.param_index)
+        if index >= 0:
+            if index < len(params_mod.PARAMS):
+                out.append((link, self._param_value_msg(index)))
+            return
+        name = self._param_name(msg.param_id)
+        if name in params_mod.PARAM_INDEX:
+            out.append((link, self._param_value_msg(params_mod.PARAM_INDEX[name])))
+
+    def _on_param_set(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
+        name = self._param_name(msg.param_id)
+        if name not in params_mod.PARAM_INDEX:
+            out.append(
+                (link, self._statustext_msg(mavlink.MAV_SEVERITY_WARNING, f"Unknown parameter {name}"))
+            )
+            return
+        value = msg.param_value
+        reason = self.set_param(name, value, now_s)
+        index = params_mod.PARAM_INDEX[name]
+        spec = params_mod.PARAMS[index]
+        echo = mavlink.MAVLink_param_value_message(
+            spec.name.encode("ascii"),
+            self._param_values[index],
+            spec.param_type,
+            len(params_mod.PARAMS),
+            65535,
+        )
+        if reason is None:
+            out.append((None, echo))
+        else:
+            out.append((link, echo))
+            out.append(
+                (None, self._statustext_msg(mavlink.MAV_SEVERITY_WARNING, f"{name} refused: {reason}"))
+            )
+
+    # =====================================================================================================
+    # incoming messages
+    # =====================================================================================================
+    def _is_for_me(self, msg: Any) -> bool:
+        if msg.get_srcSystem() == self.sysid and msg.get_srcComponent() == MAV_COMP_ID_AUTOPILOT1:
+            return False  # our own packet looped back
+        target = getattr(msg, "target_system", None)
+        if target is None:
+            target = getattr(msg, "target", None)  # MANUAL_CONTROL
+        if target is not None and target not in (0, self.sysid):
+            return False
+        comp = getattr(msg, "target_component", None)
+        return comp is None or comp in (0, MAV_COMP_ID_AUTOPILOT1)
+
+    def _on_heartbeat(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
+        if msg.type != mavlink.MAV_TYPE_GCS:
+            return
+        self._gcs_last_s = now_s
+        if self.failsafe:
+            self._clear_failsafe()
+
+    def _on_set_mode(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
+        if not int(msg.base_mode) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            result = _DENIED
+        else:
+            result = self._change_mode(int(msg.custom_mode), now_s)
+        out.append((link, self._ack(mavlink.MAVLINK_MSG_ID_SET_MODE, result, msg)))
+
+    def _on_request_data_stream(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
+        rate_hz = int(msg.req_message_rate)
+        if msg.start_stop == 0:
+            interval = math.inf
+        elif rate_hz <= 0:
+            return
+        else:
+            interval = 1.0 / rate_hz
+        for msg_id in group_members(int(msg.req_stream_id)):
+            self.streams.set_interval(msg_id, interval, now_s)
+
+    def _on_ftp(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
+        payload = bytes(bytearray(msg.payload))
+        if len(payload) < 12:
+            return
+        seq = payload[0] | payload[1] << 8
+        session, opcode = payload[2], payload[3]
+        error = _FTP_ERR_FILE_NOT_FOUND if opcode in _FTP_OPEN_OPCODES else _FTP_ERR_UNKNOWN_COMMAND
+        reply = bytearray(251)
+        rseq = (seq + 1) & 0xFFFF
+        reply[0], reply[1], reply[2], reply[3] = rseq & 0xFF, rseq >> 8, session, _FTP_RSP_NAK
+        reply[4], reply[5] = 1, opcode  # size, req_opcode
+        reply[12] = error
+        out.append(
+            (
+                link,
+                mavlink.MAVLink_file_transfer_protocol_message(
+                    0, msg.get_srcSystem(), msg.get_srcComponent(), list(reply)
+                ),
+            )
+        )
+
+    def _on_timesync(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
+        if msg.tc1 == 0:
+            now_ns = int((now_s - self._boot_s) * 1e9)
+            out.append((link, mavlink.MAVLink_timesync_message(now_ns, msg.ts1)))
+
+    def _on_ping(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
+        if msg.target_system == 0:
+            out.append(
+                (
+                    link,
+                    mavlink.MAVLink_ping_message(
+                        msg.time_usec, msg.seq, msg.get_srcSystem(), msg.get_srcComponent()
+                    ),
+                )
+            )
+
+    def _on_system_time(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
+        if msg.time_unix_usec > 0:
+            self._unix_offset_us = int(msg.time_unix_usec) - int((now_s - self._boot_s) * 1e6)
+
+    def _on_mission(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
+        if self.mission is not None:
+            out.extend(self.mission.handle(msg, now_s, link))
+            return
+        mtype = msg.get_type()
+        mission_type = int(getattr(msg, "mission_type", 0))
+        if mtype == "MISSION_REQUEST_LIST":
+            out.append(
+                (
+                    link,
+                    mavlink.MAVLink_mission_count_message(
+                        msg.get_srcSystem(), msg.get_srcComponent(), 0, mission_type
+                    ),
+                )
+            )
+        elif mtype == "MISSION_CLEAR_ALL" or (mtype == "MISSION_COUNT" and msg.count == 0):
+            out.append(
+                (
+                    link,
+                    mavlink.MAVLink_mission_ack_message(
+                        msg.get_srcSystem(),
+                        msg.get_srcComponent(),
+                        mavlink.MAV_MISSION_ACCEPTED,
+                        mission_type,
+                    ),
+                )
+            )
+        elif mtype == "MISSION_COUNT":
+            out.append(
+                (
+                    link,
+                    mavlink.MAVLink_mission_ack_message(
+                        msg.get_srcSystem(),
+                        msg.get_srcComponent(),
+                        mavlink.MAV_MISSION_UNSUPPORTED,
+                        mission_type,
+                    ),
+                )
+            )
+
+    # --- streamed setpoints (GUIDED only, no ACK) ---------------------------------------------------------
+    def _guided(self) -> modes_mod.GuidedMode | None:
+        mode = self._mode
+        return mode if isinstance(mode, modes_mod.GuidedMode) else None
+
+    def _on_set_attitude_target(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
+        guided = self._guided()
+        if guided is None:
+            return
+        mask = int(msg.type_mask)
+        rate_ignored = bool(mask & mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_YAW_RATE_IGNORE)
+        att_ignored = bool(mask & mavlink.ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE)
+        if rate_ignored and not att_ignored:
+            w, x, y, z = (float(v) for v in msg.q)
+            norm = math.sqrt(w * w + x * x + y * y + z * z)
+            if not (_finite(norm) and norm > 0.5):
+                log.debug("SET_ATTITUDE_TARGET with an invalid quaternion ignored")
+                return
+            yaw_rad = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+            self._streamed_heading(guided, math.degrees(yaw_rad), now_s)
+        elif not rate_ignored:
+            rate = float(msg.body_yaw_rate)
+            if _finite(rate):
+                guided.set_rate(math.degrees(rate), now_s)
+
+    def _streamed_heading(self, guided: modes_mod.GuidedMode, heading_cw_deg: float, now_s: float) -> None:
+        if not _finite(heading_cw_deg):
+            return
+        guided.turn_to(angles.wrap_360(heading_cw_deg), 0, 0.0, now_s, streamed=True)
+
+    def _on_set_position_target_local(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
+        guided = self._guided()
+        if guided is None:
+            return
+        frame = int(msg.coordinate_frame)
+        mask = int(msg.type_mask)
+        x, y = float(msg.x), float(msg.y)
+        if (
+            not mask & mavlink.POSITION_TARGET_TYPEMASK_X_IGNORE
+            and not mask & mavlink.POSITION_TARGET_TYPEMASK_Y_IGNORE
+        ):
+            if not _finite(x, y):
+                return
+            if frame == mavlink.MAV_FRAME_LOCAL_NED:
+                n, e = x, y
+            elif frame == mavlink.MAV_FRAME_LOCAL_OFFSET_NED:
+                n, e = self._north_m + x, self._east_m + y
+            elif frame in (mavlink.MAV_FRAME_BODY_NED, mavlink.MAV_FRAME_BODY_OFFSET_NED):
+                h = math.radians(self.heading_cw_deg)
+                n = self._north_m + x * math.cos(h) - y * math.sin(h)
+                e = self._east_m + x * math.sin(h) + y * math.cos(h)
+            else:
+                return
+            guided.set_position(n, e, now_s)
+            return
+        self._streamed_yaw_targets(guided, msg, mask, frame, now_s)
+
+    def _on_set_position_target_global(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
+        guided = self._guided()
+        if guided is None:
+            return
+        mask = int(msg.type_mask)
+        if (
+            not mask & mavlink.POSITION_TARGET_TYPEMASK_X_IGNORE
+            and not mask & mavlink.POSITION_TARGET_TYPEMASK_Y_IGNORE
+        ):
+            lat, lon = msg.lat_int / 1e7, msg.lon_int / 1e7
+            if not self._valid_lat_lon(lat, lon):
+                return
+            n, e = self.plane.to_ne(lat, lon)
+            guided.set_position(n, e, now_s)
+            return
+        self._streamed_yaw_targets(guided, msg, mask, mavlink.MAV_FRAME_LOCAL_NED, now_s)
+
+    def _streamed_yaw_targets(
+        self, guided: modes_mod.GuidedMode, msg: Any, mask: int, frame: int, now_s: float
+    ) -> None:
+        body = frame in (mavlink.MAV_FRAME_BODY_NED, mavlink.MAV_FRAME_BODY_OFFSET_NED)
+        if not mask & mavlink.POSITION_TARGET_TYPEMASK_YAW_IGNORE:
+            yaw_deg = math.degrees(float(msg.yaw))
+            if _finite(yaw_deg):
+                self._streamed_heading(guided, yaw_deg + (self.heading_cw_deg if body else 0.0), now_s)
+            return
+        if not mask & mavlink.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE:
+            rate = float(msg.yaw_rate)
+            if _finite(rate):
+                guided.set_rate(math.degrees(rate), now_s)
+            return
+        if (
+            not mask & mavlink.POSITION_TARGET_TYPEMASK_VX_IGNORE
+            and not mask & mavlink.POSITION_TARGET_TYPEMASK_VY_IGNORE
+        ):
+            vx, vy = float(msg.vx), float(msg.vy)
+            if _finite(vx, vy) and math.hypot(vx, vy) > 1e-3:
+                course = geo.bearing_cw_deg(vx, vy) + (self.heading_cw_deg if body else 0.0)
+                self._streamed_heading(guided, course, now_s)
+
+    # --- manual input --------------------------------------------------------------------------------------
+    def _set_manual(self, right_fraction: float, now_s: float) -> None:
+        right_fraction = min(1.0, max(-1.0, right_fraction))
+        limit = self._param("RUDDER_LIMIT")
+        self._manual_rudder_left_deg = -right_fraction * limit
+        self._manual_pwm = int(round(1500 + 500 * right_fraction))
+        self._manual_until_s = now_s + self._param("RC_OVERRIDE_TIME")
+        self._next_guidance_step = self._steps  # take effect from the next physics step
+
+    def _on_rc_override(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
+        pwm = int(msg.chan1_raw)
+        if pwm == 0 or pwm == 65535:  # 0: release, UINT16_MAX: ignore this channel
+            if pwm == 0:
+                self._manual_until_s = -math.inf
+                self._manual_pwm = 1500
+            return
+        self._set_manual((pwm - 1500) / 500.0, now_s)
+
+    def _on_manual_control(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
+        y, r = int(msg.y), int(msg.r)
+        value = y if y not in (0, 32767) else r
+        if value == 32767:  # INT16_MAX: field unused
+            return
+        self._set_manual(value / 1000.0, now_s)
+
+    # =====================================================================================================
+    # commands
+    # =====================================================================================================
+    def _ack(self, command: int, result: int, msg: Any) -> Any:
+        return mavlink.MAVLink_command_ack_message(
+            command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()
+        )
+
+    def _on_command(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
+        followups: list[Outgoing] = []
+        command = int(getattr(msg, "command", -1))
+        try:
+            cmd = _Command(msg)
+            handler = self._commands.get(command)
+            result = _UNSUPPORTED if handler is None else handler(cmd, now_s, followups)
+        except Exception:
+            log.exception("command %s failed", command)
+            self.counters["handler_errors"] += 1
+            result, followups = _FAILED, []
+        out.append((link, self._ack(command, result, msg)))
+        out.extend((link if dest == -1 else dest, m) for dest, m in followups)
+
+    # followups use link -1 for "the sender's link"
+    def _cmd_do_set_mode(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
+        if not _finite(c.p1, c.p2) or not int(c.p1) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            return _DENIED
+        if c.p2 != math.floor(c.p2):
+            return _DENIED
+        return self._change_mode(int(c.p2), now_s)
+
+    def _change_mode(self, number: int, now_s: float) -> int:
+        if number not in modes_mod.ROVER_MODE_NUMBERS.values():
+            return _DENIED
+        mode = self._modes.get(number)
+        if mode is None:
+            self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Mode {number} not available")
+            return _FAILED
+        if mode is self._mode:
+            return _ACCEPTED
+        try:
+            mode.enter(now_s)
+        except modes_mod.ModeRefused as exc:
+            self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Mode change to {mode.name} failed: {exc}")
+            return _FAILED
+        self._mode = mode
+        if self.armed:
+            mode.on_arm(now_s)
+        self._next_guidance_step = self._steps
+        self._statustext(mavlink.MAV_SEVERITY_INFO, f"Mode {mode.name}")
+        return _ACCEPTED
+
+    def _prearm_failure(self) -> str | None:
+        if self._param("ARMING_CHECK") == 0:
+            return None
+        if self.failsafe:
+            return "GCS failsafe active"
+        if not self._mode.armable:
+            return f"not armable in {self._mode.name}"
+        return None
+
+    def _cmd_arm_disarm(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
+        if not _finite(c.p1, c.p2) or c.p1 not in (0.0, 1.0):
+            return _DENIED
+        if c.p1 == 1.0:
+            if self.armed:
+                return _ACCEPTED
+            if c.p2 != ARM_MAGIC_FORCE:
+                reason = self._prearm_failure()
+                if reason is not None:
+                    self._statustext(mavlink.MAV_SEVERITY_CRITICAL, f"PreArm: {reason}")
+                    return _FAILED
+            self.armed = True
+            self._mode.on_arm(now_s)
+            self._statustext(
+                mavlink.MAV_SEVERITY_INFO,
+                "Throttle armed" if c.p2 != ARM_MAGIC_FORCE else "Throttle armed (forced)",
+            )
+        else:
+            if not self.armed:
+                return _ACCEPTED
+            self.armed = False
+            self._statustext(mavlink.MAV_SEVERITY_INFO, "Throttle disarmed")
+        self._next_guidance_step = self._steps
+        return _ACCEPTED
+
+    def _cmd_condition_yaw(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
+        if (
+            not _finite(c.p1, c.p2, c.p3, c.p4)
+            or c.p2 < 0
+            or c.p3 not in (-1.0, 0.0, 1.0)
+            or c.p4 not in (0.0, 1.0)
+        ):
+            return _DENIED
+        guided = self._guided()
+        if guided is None:
+            self._statustext(mavlink.MAV_SEVERITY_WARNING, "CONDITION_YAW needs GUIDED")
+            return _FAILED
+        direction = int(c.p3)
+        if c.p4 == 1.0:
+            turn = c.p1 * direction if direction != 0 else c.p1
+            guided.set_heading_turn(turn, c.p2, now_s, streamed=False)
+        else:
+            guided.turn_to(angles.wrap_360(c.p1), direction, c.p2, now_s)
+        self._next_guidance_step = self._steps
+        return _ACCEPTED
+
+    def _cmd_nav_set_yaw_speed(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
+        if not _finite(c.p1, c.p2, c.p3) or c.p2 < 0:
+            return _DENIED
+        if c.p2 > 0 and params_mod.PARAM_SPECS["CRUISE_SPEED"].check(c.p2) is not None:
+            return _DENIED
+        guided = self._guided()
+        if guided is None:
+            return _FAILED
+        if c.p3 > 0:
+            guided.set_heading_turn(c.p1, 0.0, now_s, streamed=False)
+        else:
+            guided.turn_to(angles.wrap_360(c.p1), 0, 0.0, now_s)
+        if c.p2 > 0:
+            self._set_speed(c.p2)
+        self._next_guidance_step = self._steps
+        return _ACCEPTED
+
+    def _set_speed(self, speed_m_s: float) -> None:
+        import dataclasses
+
+        self._speed_m_s = float(speed_m_s)
+        self._set_model(
+            dataclasses.replace(
+                self._model, boat=dataclasses.replace(self._model.boat, speed_m_s=float(speed_m_s))
+            )
+        )
+
+    def _cmd_do_change_speed(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
+        if not _finite(c.p2):
+            return _DENIED
+        if c.p2 == -1.0:
+            return _ACCEPTED
+        speed = self._param("CRUISE_SPEED") if c.p2 == -2.0 else c.p2
+        if params_mod.PARAM_SPECS["CRUISE_SPEED"].check(speed) is not None:
+            return _DENIED
+        self._set_speed(speed)
+        return _ACCEPTED
+
+    @staticmethod
+    def _valid_lat_lon(lat: float, lon: float) -> bool:
+        return (
+            _finite(lat, lon)
+            and -90.0 <= lat <= 90.0
+            and -180.0 <= lon <= 180.0
+            and not (lat == 0 and lon == 0)
+        )
+
+    def _cmd_do_reposition(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
+        lat, lon = c.lat_lon_deg()
+        if not self._valid_lat_lon(lat, lon) or not _finite(c.p2):
+            return _DENIED
+        guided_number = modes_mod.ROVER_MODE_NUMBERS["GUIDED"]
+        if int(c.p2) & mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE and self._mode.number != guided_number:
+            result = self._change_mode(guided_number, now_s)
+            if result != _ACCEPTED:
+                return result
+        guided = self._guided()
+        if guided is None:
+            return _FAILED
+        n, e = self.plane.to_ne(lat, lon)
+        guided.set_position(n, e, now_s)
+        self._next_guidance_step = self._steps
+        return _ACCEPTED
+
+    def _cmd_do_set_home(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
+        if not _finite(c.p1):
+            return _DENIED
+        if c.p1 == 1.0:
+            lat, lon = self.lat_lon_deg
+            alt = self.home_alt_m
+        else:
+            lat, lon = c.lat_lon_deg()
+            alt = c.p7
+            if not self._valid_lat_lon(lat, lon) or not _finite(alt):
+                return _DENIED
+        self.home_lat_deg, self.home_lon_deg, self.home_alt_m = lat, lon, float(alt)
+        self.state.home_north_m, self.state.home_east_m = self.plane.to_ne(lat, lon)
+        if self.mission is not None:
+            self.mission.set_home(lat, lon, float(alt))
+        out.append((None, self._build(mavlink.MAVLINK_MSG_ID_HOME_POSITION, now_s)))
+        return _ACCEPTED
+
+    def _cmd_request_message(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
+        if not _finite(c.p1) or c.p1 != math.floor(c.p1):
+            return _DENIED
+        msg_id = int(c.p1)
+        if msg_id == mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            out.append((-1, self._autopilot_version()))
+            return _ACCEPTED
+        if msg_id == mavlink.MAVLINK_MSG_ID_PARAM_VALUE:
+            return _UNSUPPORTED
+        msg = self._build(msg_id, now_s) if self.streams.is_streamable(msg_id) else None
+        if msg is None:
+            return _UNSUPPORTED
+        out.append((-1, msg))
+        return _ACCEPTED
+
+    def _cmd_request_capabilities(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
+        if c.p1 == 1.0:
+            out.append((-1, self._autopilot_version()))
+        return _ACCEPTED
+
+    def _cmd_get_home_position(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
+        out.append((-1, self._build(mavlink.MAVLINK_MSG_ID_HOME_POSITION, now_s)))
+        return _ACCEPTED
+
+    def _cmd_set_message_interval(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
+        if not _finite(c.p1, c.p2) or c.p1 != math.floor(c.p1) or c.p2 != math.floor(c.p2) or c.p2 < -1:
+            return _DENIED
+        msg_id = int(c.p1)
+        if not self.streams.is_streamable(msg_id):
+            return _DENIED
+        if c.p2 == -1:
+            self.streams.set_interval(msg_id, math.inf, now_s)
+        elif c.p2 == 0:
+            self.streams.reset(msg_id, now_s)
+        else:
+            self.streams.set_interval(msg_id, c.p2 / 1e6, now_s)
+        return _ACCEPTED
+
+    def _cmd_get_message_interval(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
+        if not _finite(c.p1) or c.p1 != math.floor(c.p1):
+            return _DENIED
+        msg_id = int(c.p1)
+        if not self.streams.is_streamable(msg_id):
+            interval_us = 0  # not available
+        else:
+            interval = self.streams.interval_s(msg_id)
+            interval_us = -1 if interval == math.inf else int(round(interval * 1e6))
+        out.append((-1, mavlink.MAVLink_message_interval_message(msg_id, interval_us)))
+        return _ACCEPTED
+
+    def _cmd_rtl(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
+        number = modes_mod.ROVER_MODE_NUMBERS["RTL"]
+        if number not in self._modes:
+            return _UNSUPPORTED
+        return self._change_mode(number, now_s)
+
+    # =====================================================================================================
+    # timers
+    # =====================================================================================================
+    def _run_timers(self, now_s: float, out: list[Outgoing]) -> None:
+        if self._param_queues:
+            self._run_param_queues(now_s, out)
+        for severity, text in self._mode.poll(now_s):
+            out.append((None, self._statustext_msg(severity, text)))
+        if self._failsafe_deadline() <= now_s:
+            self._trigger_failsafe(now_s)
+        if self.mission is not None:
+            out.extend(self.mission.poll(now_s))
+        if self._pending:
+            out.extend(self._pending)
+            self._pending.clear()
+
+    def _failsafe_deadline(self) -> float:
+        if self.failsafe or self._gcs_last_s is None or not self.armed or self._param("FS_GCS_ENABLE") == 0:
+            return math.inf
+        return self._gcs_last_s + self._param("FS_GCS_TIMEOUT")
+
+    def _trigger_failsafe(self, now_s: float) -> None:
+        self.failsafe = True
+        action = int(self._param("FS_ACTION"))
+        numbers = modes_mod.ROVER_MODE_NUMBERS
+        self._statustext(mavlink.MAV_SEVERITY_CRITICAL, "Failsafe: GCS heartbeat lost")
+        if action == 0:
+            return
+        if self._param("FS_GCS_ENABLE") == 2 and self._mode.number == numbers["AUTO"]:
+            return
+        target = numbers["RTL"] if action in (1, 3) and numbers["RTL"] in self._modes else numbers["HOLD"]
+        if self._mode.number != target:
+            self._change_mode(target, now_s)
+
+    def _clear_failsafe(self) -> None:
+        self.failsafe = False
+        self._statustext(mavlink.MAV_SEVERITY_INFO, "Failsafe: GCS heartbeat back")
+
+    # =====================================================================================================
+    # telemetry
+    # =====================================================================================================
+    def _statustext_msg(self, severity: int, text: str) -> Any:
+        return mavlink.MAVLink_statustext_message(severity, text.encode("ascii", errors="replace")[:50])
+
+    def _statustext(self, severity: int, text: str) -> None:
+        log.info("STATUSTEXT %s", text)
+        self._pending.append((None, self._statustext_msg(severity, text)))
+
+    def _time_boot_ms(self, now_s: float) -> int:
+        return int((now_s - self._boot_s) * 1000.0) & 0xFFFFFFFF
+
+    def _autopilot_version(self) -> Any:
+        uid = 0x4D415653_00000000 | self.sysid  # "MAVS" + sysid
+        return mavlink.MAVLink_autopilot_version_message(
+            CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0, list(b"mavsail\x00"), [0] * 8, [0] * 8, 0, 0, uid
+        )
+
+    def _heartbeat(self) -> Any:
+        mode = self._mode
+        base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        if mode.autopilot:
+            base |= mavlink.MAV_MODE_FLAG_GUIDED_ENABLED
+        if mode.manual_input:
+            base |= mavlink.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
+        if mode.stabilized:
+            base |= mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED
+        if self.armed:
+            base |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+        if self.failsafe:
+            status = mavlink.MAV_STATE_CRITICAL
+        elif mode.number == modes_mod.ROVER_MODE_NUMBERS["HOLD"]:
+            status = mavlink.MAV_STATE_STANDBY
+        else:
+            status = mavlink.MAV_STATE_ACTIVE
+        return mavlink.MAVLink_heartbeat_message(
+            mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, base, mode.number, status, 3
+        )
+
+    def _servo_rudder_pwm(self) -> int:
+        limit = self._param("RUDDER_LIMIT")
+        pwm = 1500.0 - 500.0 * self._stepper.rudder_left_deg / limit
+        return int(round(min(2000.0, max(1000.0, pwm))))
+
+    def _build(self, msg_id: int, now_s: float) -> Any:
+        """Build one telemetry message from the state now; None for ids this vehicle does not send."""
+        m = mavlink
+        if msg_id == m.MAVLINK_MSG_ID_HEARTBEAT:
+            return self._heartbeat()
+        t_ms = self._time_boot_ms(now_s)
+        heading = angles.y1_wfn_to_heading_cw_deg(self._stepper.y1_wfn_deg)
+        if msg_id == m.MAVLINK_MSG_ID_ATTITUDE:
+            yaw = math.radians(angles.wrap_180(heading))
+            rate = math.radians(angles.rate_wfn_to_cw_deg_s(self._stepper.rate_wfn_deg_s))
+            return m.MAVLink_attitude_message(t_ms, 0.0, 0.0, yaw, 0.0, 0.0, rate)
+        h = math.radians(heading)
+        v = self._speed_m_s
+        if msg_id == m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
+            lat, lon = self.lat_lon_deg
+            alt_mm = int(round(self.home_alt_m * 1000.0))
+            return m.MAVLink_global_position_int_message(
+                t_ms,
+                int(round(lat * 1e7)),
+                int(round(lon * 1e7)),
+                alt_mm,
+                0,
+                int(round(v * math.cos(h) * 100.0)),
+                int(round(v * math.sin(h) * 100.0)),
+                0,
+                int(round(heading * 100.0)) % 36000,
+            )
+        if msg_id == m.MAVLINK_MSG_ID_VFR_HUD:
+            return m.MAVLink_vfr_hud_message(v, v, int(round(heading)) % 360, 0, self.home_alt_m, 0.0)
+        if msg_id == m.MAVLINK_MSG_ID_GPS_RAW_INT:
+            lat, lon = self.lat_lon_deg
+            return m.MAVLink_gps_raw_int_message(
+                int((now_s - self._boot_s) * 1e6),
+                m.GPS_FIX_TYPE_3D_FIX,
+                int(round(lat * 1e7)),
+                int(round(lon * 1e7)),
+                int(round(self.home_alt_m * 1000.0)),
+                80,
+                120,
+                int(round(v * 100.0)),
+                int(round(heading * 100.0)) % 36000,
+                14,
+            )
+        if msg_id == m.MAVLINK_MSG_ID_SYS_STATUS:
+            health = _SENSORS | (0 if self._prearm_failure() else _PREARM)
+            return m.MAVLink_sys_status_message(
+                _SENSORS | _PREARM, _SENSORS | _PREARM, health, 50, 12600, -1, -1, 0, 0, 0, 0, 0, 0
+            )
+        if msg_id == m.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW:
+            return m.MAVLink_servo_output_raw_message(
+                int((now_s - self._boot_s) * 1e6) & 0xFFFFFFFF,
+                0,
+                self._servo_rudder_pwm(),
+                0,
+                1500,
+                0,
+                0,
+                0,
+                0,
+                0,
+            )
+        if msg_id == m.MAVLINK_MSG_ID_RC_CHANNELS:
+            ch1 = self._manual_pwm if now_s < self._manual_until_s else 1500
+            return m.MAVLink_rc_channels_message(t_ms, 4, ch1, 1500, 1500, 1500, *([0] * 14), 255)
+        if msg_id == m.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT:
+            nav = self._mode.nav_output()
+            return m.MAVLink_nav_controller_output_message(
+                0.0,
+                0.0,
+                int(round(nav.nav_bearing_cw_deg)) % 360,
+                int(round(nav.target_bearing_cw_deg)) % 360,
+                min(65535, int(round(nav.wp_dist_m))),
+                0.0,
+                0.0,
+                float(nav.xtrack_error_m),
+            )
+        if msg_id == m.MAVLINK_MSG_ID_MISSION_CURRENT:
+            if self.mission is not None:
+                return self.mission.mission_current_message()
+            return m.MAVLink_mission_current_message(0, 0, m.MISSION_STATE_NO_MISSION, 0)
+        if msg_id == m.MAVLINK_MSG_ID_HOME_POSITION:
+            n, e = self.plane.to_ne(self.home_lat_deg, self.home_lon_deg)
+            return m.MAVLink_home_position_message(
+                int(round(self.home_lat_deg * 1e7)),
+                int(round(self.home_lon_deg * 1e7)),
+                int(round(self.home_alt_m * 1000.0)),
+                n,
+                e,
+                0.0,
+                [1.0, 0.0, 0.0, 0.0],
+                0.0,
+                0.0,
+                0.0,
+                int((now_s - self._boot_s) * 1e6),
+            )
+        if msg_id == m.MAVLINK_MSG_ID_SYSTEM_TIME:
+            unix_us = (
+                0
+                if self._unix_offset_us is None
+                else self._unix_offset_us + int((now_s - self._boot_s) * 1e6)
+            )
+            return m.MAVLink_system_time_message(unix_us, t_ms)
+        return None
