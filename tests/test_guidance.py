@@ -155,13 +155,14 @@ def test_loiter_circle_radius_is_held(speed_m_s: float, radius_m: float) -> None
 
     def steer(n: float, e: float) -> float:
         return guidance.loiter_heading_cw_deg(
-            100.0, 0.0, n, e, radius_m, True, look, speed_m_s, 0.85
+            100.0, 0.0, n, e, radius_m, True, look, speed_m_s, 3.35 / speed_m_s
         ).heading_cw_deg
 
     track = _sail(steer, 0.0, 0.0, 0.0, speed_m_s, 200.0)
     late = track[track[:, 0] > 100.0]
     r = np.hypot(late[:, 1] - 100.0, late[:, 2])
-    assert abs(r.mean() - radius_m) < 0.1 * radius_m
+    # the feed-forward for the heading loop's lag (3.35 m / v for this model) keeps the radius within 5%
+    assert abs(r.mean() - radius_m) < 0.05 * radius_m
     assert r.max() - r.min() < 0.2 * radius_m + 1.0
     # clockwise seen from above: the bearing from the centre increases
     bearings = np.degrees(np.arctan2(late[:, 2], late[:, 1] - 100.0))

@@ -446,7 +446,7 @@ def test_no_mission_refuses_auto_and_completed_mission_restarts() -> None:
         ("wp_radius_m", 0.0),
         ("loiter_radius_m", -5.0),
         ("lookahead_time_s", math.inf),
-        ("heading_lag_s", math.nan),
+        ("heading_lag_m", math.nan),
         ("mission_done_mode", "ACRO"),
         ("fence_action", "LAND"),
         ("fence_enabled", 1),

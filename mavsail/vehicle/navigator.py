@@ -105,10 +105,13 @@ class NavParams:
         metres are easy; at 4 m/s 20 m is a turn rate of 11.5 deg/s.
     lookahead_time_s, lookahead_min_m
         LOS lookahead ``Delta = max(lookahead_min_m, speed * lookahead_time_s)`` (:mod:`mavsail.guidance`).
-        ``Delta / v`` must stay well above the heading loop's lag (``heading_lag_s``) or the track oscillates.
-    heading_lag_s
-        How far the closed heading loop lags a ramp in its set point, for the loiter feed-forward. The
-        paper's final model (Eq. (19), appendix 5.2) lags by about 3.4 m / speed: 0.85 s at 4 m/s.
+        ``Delta / v`` must stay well above the heading loop's lag (``heading_lag_m / v``) or the track
+        oscillates.
+    heading_lag_m
+        The closed heading loop lags a ramp in its set point by ``heading_lag_m / speed`` seconds; the loiter
+        feed-forward uses it. The paper's final model (Eq. (19), appendix 5.2, rudder limit) lags by 3.35 m:
+        1.12 s at 3 m/s, 0.84 s at 4 m/s, 0.69 s at 5 m/s (its rudder force grows as V_rel^2, its drag as
+        V_rel, Eq. (10)).
     heading_reached_deg
         NAV_SET_YAW_SPEED and CONDITION_YAW items are done when the heading is within this of the target.
     default_turn_rate_deg_s
@@ -127,7 +130,7 @@ class NavParams:
     loiter_radius_m: float = 20.0
     lookahead_time_s: float = 3.0
     lookahead_min_m: float = 8.0
-    heading_lag_s: float = 0.85
+    heading_lag_m: float = 3.35
     heading_reached_deg: float = 10.0
     default_turn_rate_deg_s: float = 30.0
     mission_done_mode: str = "HOLD"
@@ -143,8 +146,8 @@ class NavParams:
             raise NavigatorError(f"lookahead_time_s must be in [0.1, 60], got {self.lookahead_time_s!r}")
         if not 0.5 <= self.lookahead_min_m <= 1000.0:
             raise NavigatorError(f"lookahead_min_m must be in [0.5, 1000], got {self.lookahead_min_m!r}")
-        if not 0.0 <= self.heading_lag_s <= 10.0:
-            raise NavigatorError(f"heading_lag_s must be in [0, 10], got {self.heading_lag_s!r}")
+        if not 0.0 <= self.heading_lag_m <= 100.0:
+            raise NavigatorError(f"heading_lag_m must be in [0, 100], got {self.heading_lag_m!r}")
         if not 0.1 <= self.heading_reached_deg <= 90.0:
             raise NavigatorError(
                 f"heading_reached_deg must be in [0.1, 90], got {self.heading_reached_deg!r}"
@@ -646,7 +649,7 @@ class Navigator:
             task.clockwise,
             self._lookahead(pose),
             pose.speed_m_s,
-            p.heading_lag_s,
+            p.heading_lag_m / max(abs(pose.speed_m_s), 0.1),
         )
         if task.last_bearing_deg is not None:
             task.swept_deg += guidance.angle_swept_deg(task.last_bearing_deg, lt.bearing_from_centre_cw_deg)
