@@ -535,3 +535,42 @@ def test_non_finite_time_or_pose_is_refused_and_changes_nothing() -> None:
         and nav.target_ne == pytest.approx((200.0, 0.0), abs=0.01)
     )
     assert nav.update(0.1, good).heading_cw_deg == pytest.approx(first.heading_cw_deg)
+
+
+def test_navigator_modes_steer_the_paper_frame_set_point() -> None:
+    from mavsail.vehicle import modes as modes_mod
+    from mavsail.vehicle.navigator import NAVIGATOR_MODES, AutoMode, LoiterMode, RtlMode
+
+    state = modes_mod.BoatState(PLANE)
+    state.north_m, state.east_m, state.speed_m_s = 0.0, 30.0, 4.0
+    state.y1_wfn_deg = 720.0 + 10.0  # a continuous heading, two turns wound up: compass 350
+    state.heading_cw_deg = 350.0
+    nav = Navigator(PLANE)
+    auto, rtl, loiter = (cls(state, nav) for cls in (AutoMode, RtlMode, LoiterMode))
+    assert [cls.number for cls in NAVIGATOR_MODES] == [10, 11, 5]
+    assert all(mode.autopilot for mode in (auto, rtl, loiter))
+    with pytest.raises(modes_mod.ModeRefused):
+        auto.enter(0.0)
+    assert nav.activity == "idle"
+    nav.set_mission(SQUARE, 1)
+    auto.enter(0.0)
+    out = nav.update(0.0, auto.pose())
+    sp = auto.setpoint_wfn_deg(0.0)
+    # the compass heading asked for, in degrees west of north, unwrapped next to the boat's y1
+    assert abs(sp - state.y1_wfn_deg) <= 180.0
+    assert y1_wfn_to_heading_cw_deg(sp) == pytest.approx(out.heading_cw_deg)
+    assert out.xtrack_error_m == pytest.approx(0.0, abs=1e-9)  # the first leg starts where the boat is
+    nco = auto.nav_output()
+    assert (nco.wp_dist_m, nco.xtrack_error_m) == (out.wp_dist_m, out.xtrack_error_m)
+    rtl.enter(1.0)
+    assert nav.activity == "rtl" and nav.target_ne == (0.0, 0.0)
+    loiter.enter(2.0)
+    assert nav.activity == "loiter"
+    circling = nav.update(2.0, loiter.pose())
+    sp_loiter = loiter.setpoint_wfn_deg(2.0)
+    assert y1_wfn_to_heading_cw_deg(sp_loiter) == pytest.approx(circling.heading_cw_deg)
+    # while the navigator has nothing to steer (its mission just ended, say), the mode keeps its set point
+    nav.stop()
+    state.y1_wfn_deg += 40.0
+    assert nav.update(3.0, loiter.pose()).heading_cw_deg is None
+    assert loiter.setpoint_wfn_deg(3.0) == sp_loiter
