@@ -58,8 +58,29 @@ Contents
   presets, :func:`final_model`.
 - :mod:`mavsail.model.dynamics`: the rudder law and the undelayed right-hand side (reference forms).
 - :mod:`mavsail.model.stepper`: :class:`YawStepper`, fixed-step RK4 with the delay line (live and offline).
+- :mod:`mavsail.model.simulate`: :func:`simulate` and :func:`step_metrics` (offline, one boat).
+- :mod:`mavsail.model.batch`: :class:`BatchYawStepper`, :func:`simulate_batch` (many boats as arrays).
+- :mod:`mavsail.model.critical`: :func:`critical_delay` (linearised, analytic) and
+  :func:`simulated_critical_delay` (bisection on simulated runs).
+- :mod:`mavsail.model.scenario`: :func:`load_scenario`, :func:`run_scenario` (``sim/*.toml``).
 """
 
+from mavsail.model.batch import (
+    SWEEPABLE_FIELDS,
+    BatchMetrics,
+    BatchResult,
+    BatchYawStepper,
+    batch_step_metrics,
+    simulate_batch,
+)
+from mavsail.model.critical import (
+    CriticalDelay,
+    characteristic,
+    critical_delay,
+    growth_rate_per_s,
+    rightmost_root,
+    simulated_critical_delay,
+)
 from mavsail.model.dynamics import linear_coefficients, ode_rhs, rudder_left_deg
 from mavsail.model.params import (
     DELAY_MODES,
@@ -75,23 +96,60 @@ from mavsail.model.params import (
     final_model,
     table1_boat,
 )
+from mavsail.model.scenario import (
+    Curve,
+    Scenario,
+    ScenarioError,
+    ScenarioRun,
+    Sweep,
+    SweepRun,
+    load_scenario,
+    parse_scenario,
+    run_scenario,
+)
+from mavsail.model.simulate import SimulationResult, StepMetrics, simulate, step_metrics
 from mavsail.model.stepper import YawStepper
 
 __all__ = [
-    "Boat",
-    "Controller",
     "DELAY_MODES",
-    "Environment",
     "LIMIT_MODES",
     "MAX_LATENCY_S",
     "PRESETS",
+    "SWEEPABLE_FIELDS",
+    "BatchMetrics",
+    "BatchResult",
+    "BatchYawStepper",
+    "Boat",
+    "Controller",
+    "CriticalDelay",
+    "Curve",
+    "Environment",
     "ParameterError",
+    "Scenario",
+    "ScenarioError",
+    "ScenarioRun",
+    "SimulationResult",
+    "StepMetrics",
+    "Sweep",
+    "SweepRun",
     "YawModel",
     "YawStepper",
     "appendix52_boat",
+    "batch_step_metrics",
+    "characteristic",
+    "critical_delay",
     "final_model",
+    "growth_rate_per_s",
     "linear_coefficients",
+    "load_scenario",
     "ode_rhs",
+    "parse_scenario",
+    "rightmost_root",
     "rudder_left_deg",
+    "run_scenario",
+    "simulate",
+    "simulate_batch",
+    "simulated_critical_delay",
+    "step_metrics",
     "table1_boat",
 ]
