@@ -13,7 +13,8 @@ follows the line between waypoints and corrects its cross-track error.
 Activities (what the vehicle's modes map to):
 
 - AUTO: :meth:`Navigator.start_mission`, resumes at the current item (restarts if the mission was complete);
-- RTL: :meth:`Navigator.start_rtl`, sail to the nearest of home and the rally points, then circle it;
+- RTL: :meth:`Navigator.start_rtl`, sail to the nearest of home and the rally points, then circle it
+  ("Reached destination" when the boat reaches the circle);
 - LOITER: :meth:`Navigator.start_loiter`, circle a point (by default one radius to starboard, so the boat
   enters the circle without a turn);
 - GUIDED to a place (DO_REPOSITION, position targets): :meth:`Navigator.start_guided`, then circle it;
@@ -485,7 +486,7 @@ class Navigator:
         self.activity = "rtl"
         tn, te = self._rtl_point(pose)
         self._task = self._leg_task(
-            None, pose.north_m, pose.east_m, tn, te, self.params.wp_radius_m, then="circle", now_s=now_s
+            None, pose.north_m, pose.east_m, tn, te, self._circle_accept_m(), then="circle", now_s=now_s
         )
         self._task.forever = True
         self._task.on_arrival_text = "Reached destination"
@@ -547,7 +548,7 @@ class Navigator:
             pose.east_m,
             target_n,
             target_e,
-            self.params.wp_radius_m,
+            self._circle_accept_m(),
             then="circle",
             now_s=now_s,
         )
@@ -787,7 +788,7 @@ class Navigator:
         if cmd == CMD_NAV_RETURN_TO_LAUNCH:
             tn, te = self._rtl_point(pose)
             task = self._leg_task(
-                seq, pose.north_m, pose.east_m, tn, te, p.wp_radius_m, then="circle", now_s=now_s
+                seq, pose.north_m, pose.east_m, tn, te, self._circle_accept_m(), then="circle", now_s=now_s
             )
             task.forever = True
             task.on_arrival_text = "Reached destination"
@@ -871,6 +872,10 @@ class Navigator:
             heading_rate_deg_s=rate_deg_s,
             started_s=now_s,
         )
+
+    def _circle_accept_m(self) -> float:
+        """Where a sail-there-then-circle ends (RTL, GUIDED): on the circle, not at its centre."""
+        return max(self.params.wp_radius_m, self.params.loiter_radius_m)
 
     def _rtl_point(self, pose: Pose) -> tuple[float, float]:
         best = self._home_ne
