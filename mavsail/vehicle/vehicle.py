@@ -698,7 +698,7 @@ class Vehicle:
 
     def _on_timesync(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
         if msg.tc1 == 0:
-            now_ns = int((now_s - self._boot_s) * 1e9)
+            now_ns = max(1, int((now_s - self._boot_s) * 1e9))  # tc1 = 0 would read as a request
             out.append((link, mavlink.MAVLink_timesync_message(now_ns, msg.ts1)))
 
     def _on_ping(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
