@@ -25,6 +25,8 @@ import pytest  # noqa: E402
 from pymavlink import mavutil  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
+# the command a user types: ``mavsail run`` (the console script runs mavsail.cli, as ``-m mavsail`` does)
+MAVSAIL_RUN = [sys.executable, "-m", "mavsail", "run"]
 GCS_SYSID = 255
 GCS_COMPID = 190
 
@@ -35,7 +37,7 @@ class MavsailProcess:
     def __init__(self, flags: list[str], cwd: Path) -> None:
         env = {**os.environ, "PYTHONUNBUFFERED": "1"}
         self.flags = flags
-        self.proc = subprocess.Popen([sys.executable, "-m", "mavsail", "run", *flags], cwd=cwd, env=env,
+        self.proc = subprocess.Popen([*MAVSAIL_RUN, *flags], cwd=cwd, env=env,
                                      stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                      text=True)
         self.lines: list[str] = []
@@ -98,7 +100,7 @@ def mavsail_run(tmp_path: Path) -> Iterator[Callable[..., MavsailProcess]]:
 
 def run_cli(*flags: str, timeout_s: float = 20.0, cwd: Path | None = None) -> subprocess.CompletedProcess:
     """Run ``mavsail run FLAGS`` to completion (for flags that make it exit at once)."""
-    return subprocess.run([sys.executable, "-m", "mavsail", "run", *flags], capture_output=True, text=True,
+    return subprocess.run([*MAVSAIL_RUN, *flags], capture_output=True, text=True,
                           timeout=timeout_s, cwd=cwd or REPO, stdin=subprocess.DEVNULL)
 
 
