@@ -76,8 +76,7 @@ class Station:
 
 
 def start_boat(port: int, speedup: float) -> subprocess.Popen:
-    # mavsail.shell.run is what `mavsail run` dispatches to; started directly, as its own __main__
-    return subprocess.Popen([sys.executable, "-m", "mavsail.shell.run", "--out", f"udpout:127.0.0.1:{port}",
+    return subprocess.Popen([sys.executable, "-m", "mavsail", "run", "--out", f"udpout:127.0.0.1:{port}",
                              "--speedup", str(speedup), "--log-level", "WARNING"],
                             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             text=True)
