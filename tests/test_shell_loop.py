@@ -192,7 +192,30 @@ def test_an_unsustainable_speedup_slips_and_says_so(caplog):
     finally:
         loop.close()
     assert loop.stats.slips == 1
-    assert loop.now_s == pytest.approx(250.0)  # 0.25 s of wall time's worth at 1000x
-    assert clock.slipped_s == pytest.approx(1750.0)
+    assert loop.now_s == pytest.approx(10.0)  # one iteration does at most 10 s of simulated time
+    assert clock.slipped_s == pytest.approx(1990.0)
+    assert clock.now_s() == pytest.approx(loop.now_s)  # the clock restarts from what was processed
     assert any("cannot sustain --speedup 1000" in r.getMessage() for r in caplog.records)
-    assert loop.stats.achieved_speedup == pytest.approx(125.0)
+    assert loop.stats.achieved_speedup == pytest.approx(5.0)
+
+
+def test_a_short_stall_at_high_speedup_slips_quietly(caplog):
+    boat = _boat()
+    wall = ManualWall()
+    clock = SpeedupClock(100.0, wall_s=wall)
+    loop = LiveLoop([boat], clock, wall_s=wall, report_interval_wall_s=3.0)
+    try:
+        with caplog.at_level(logging.WARNING, logger="mavsail.shell.loop"):
+            loop.run_once(wait=False)
+            wall.t_s += 0.2  # one 200 ms stall: 20 s of simulated time, more than one iteration does
+            loop.run_once(wait=False)
+            for _ in range(300):  # then the machine keeps up
+                wall.t_s += 0.01
+                loop.run_once(wait=False)
+    finally:
+        loop.close()
+    assert loop.stats.slips == 1 and clock.slipped_s == pytest.approx(10.0)
+    # 97% of the requested speed over the 3 s window: a hiccup, not a machine too slow for 100x
+    assert not any("cannot sustain" in r.getMessage() for r in caplog.records)
+    assert 95.0 < loop.stats.achieved_speedup < 97.0
+    assert loop.now_s == pytest.approx(310.0)

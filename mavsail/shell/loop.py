@@ -167,15 +167,19 @@ class LiveLoop:
     clock
         A :class:`~mavsail.shell.clock.SpeedupClock` (real time or ``--speedup``) or a
         :class:`~mavsail.shell.clock.LockstepClock`.
-    max_catchup_wall_s
-        The most simulated time one iteration may process, expressed in wall seconds at the clock's
-        speedup (never less than ``min_catchup_sim_s``); beyond that the clock slips.
+    max_catchup_wall_s, min_catchup_sim_s, max_catchup_sim_s
+        The most simulated time one iteration may process: ``max_catchup_wall_s`` of wall time at the
+        clock's speedup, clamped to [``min_catchup_sim_s``, ``max_catchup_sim_s``]. A backlog beyond it
+        makes the clock slip. The upper bound keeps one iteration short (about 2000 physics steps), so
+        datagrams and SIGTERM are served promptly at any speedup; the lower one lets real time ride out
+        a 2 s stall without losing time.
     report_interval_wall_s
         How often the achieved speedup is measured (and a warning logged if it falls short).
     """
 
     def __init__(self, boats: Sequence[Boat], clock: Clock, *, max_catchup_wall_s: float = 0.25,
-                 min_catchup_sim_s: float = 2.0, report_interval_wall_s: float = 5.0,
+                 min_catchup_sim_s: float = 2.0, max_catchup_sim_s: float = 10.0,
+                 report_interval_wall_s: float = 5.0,
                  wall_s: Callable[[], float] = time.monotonic, max_wait_wall_s: float = 1.0) -> None:
         if not boats:
             raise ValueError("the loop needs at least one boat")
@@ -184,7 +188,8 @@ class LiveLoop:
         self.stats = LoopStats()
         self._wall_s = wall_s
         speedup = getattr(clock, "speedup", 1.0)
-        self._max_chunk_sim_s = max(min_catchup_sim_s, max_catchup_wall_s * min(speedup, 1e9))
+        self._max_chunk_sim_s = min(max(min_catchup_sim_s, max_catchup_wall_s * min(speedup, 1e9)),
+                                    max(min_catchup_sim_s, max_catchup_sim_s))
         self._report_interval_wall_s = report_interval_wall_s
         self._max_wait_wall_s = max_wait_wall_s
         self._sock_owner: dict[socket.socket, tuple[Boat, Link]] = {}
@@ -281,7 +286,7 @@ class LiveLoop:
             self.stats.achieved_speedup = achieved
             slipped_s = getattr(self.clock, "slipped_s", 0.0)
             requested = getattr(self.clock, "speedup", 1.0)
-            if slipped_s > self._report_slipped_s:
+            if slipped_s > self._report_slipped_s and achieved < 0.95 * requested:
                 logger.warning("cannot sustain --speedup %g on this machine: achieved %.1fx over the last "
                                "%.0f s", requested, achieved, elapsed_wall_s)
             self._report_wall_s, self._report_sim_s = wall_now_s, self._now_s
