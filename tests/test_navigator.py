@@ -510,6 +510,11 @@ def test_navigator_follows_the_mission_manager_and_its_events_become_messages() 
     assert out.current_seq == 4 and nav.target_ne == pytest.approx((0.0, 0.0), abs=0.01)
     nav.sync(manager)
     assert manager.current_seq == 4 and nav.last_output is out
+    # a new home (DO_SET_HOME) reaches the navigator through the same sync
+    lat, lon = PLANE.to_lat_lon(-40.0, 25.0)
+    manager.set_home(lat, lon)
+    assert nav.sync(manager) and nav.home_ne == pytest.approx((-40.0, 25.0), abs=0.01)
+    assert not nav.sync(manager)
     # an out-of-range seq is refused by the navigator's hook and changes nothing
     (warn,) = to_vehicle(M.MAVLink_mission_set_current_message(1, 1, 9), boat.t_s)
     assert warn.get_type() == "STATUSTEXT" and nav.current_seq == 4

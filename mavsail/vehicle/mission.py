@@ -444,7 +444,8 @@ class MissionManager:
     Notes
     -----
     Call :meth:`handle` for every MISSION_* message, :meth:`poll` whenever :meth:`next_deadline` has passed
-    (or simply every loop tick), and read :meth:`items` when :meth:`version` of a type changed.
+    (or simply every loop tick), and read :meth:`items` when :meth:`version` of a type changed
+    (``serial`` grows with any change of any list or of home).
     ``on_set_current`` (``seq -> bool``) is called for MISSION_SET_CURRENT and :meth:`set_current`; when it is
     set it decides whether the change is accepted (the navigator owns execution). ``on_guided_target``
     (``(lat_deg, lon_deg) -> bool``) receives ArduPilot's "guided waypoint" (a MISSION_ITEM_INT with
@@ -457,6 +458,8 @@ class MissionManager:
         self._lists: dict[int, list[MissionItem]] = {t: [] for t in MISSION_TYPES}
         self._versions: dict[int, int] = {t: 0 for t in MISSION_TYPES}
         self._home: MissionItem | None = None
+        # grows with every change of any list or of home: one integer to compare for "anything new?"
+        self.serial = 0
         self._upload: _Upload | None = None
         self._done: _Done | None = None
         self.current_seq = 0
@@ -507,6 +510,7 @@ class MissionManager:
             raise MissionError(f"home longitude must be within [-180, 180], got {lon_deg!r}")
         if not math.isfinite(alt_m):
             raise MissionError(f"home altitude must be finite, got {alt_m!r}")
+        self.serial += 1
         self._home = MissionItem(
             command=mavlink.MAV_CMD_NAV_WAYPOINT,
             frame=mavlink.MAV_FRAME_GLOBAL,
@@ -556,6 +560,7 @@ class MissionManager:
     def _commit(self, mission_type: int, items: list[MissionItem]) -> None:
         self._lists[mission_type] = items
         self._versions[mission_type] += 1
+        self.serial += 1
         if mission_type == MISSION_TYPE_MISSION and self.current_seq >= max(1, len(items)):
             self.current_seq = 0
 

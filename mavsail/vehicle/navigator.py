@@ -275,17 +275,22 @@ class Navigator:
             MISSION_TYPE_RALLY: None,
         }
         self._synced_home: tuple[float, float] | None = None
+        self._synced_serial: int | None = None
         self.last_output = NavOutput(None, None, 0.0, 0.0, 0.0, 0.0)
 
     # ------------------------------------------------------------------ inputs
     def sync(self, manager: MissionManager) -> bool:
         """Take what changed in a :class:`MissionManager`: mission, fence, rally lists and home.
 
-        Cheap when nothing changed (three integer compares): call it before every :meth:`update`. It also
+        Cheap when nothing changed (one integer compare): call it before every :meth:`update`. It also
         writes the navigator's current item back to ``manager.current_seq``, so the manager's
         MISSION_CURRENT and download ``current`` flag agree with what is being sailed. Returns True if a
         list or home was reloaded.
         """
+        manager.current_seq = self.current_seq
+        if manager.serial == self._synced_serial:
+            return False
+        self._synced_serial = manager.serial
         changed = False
         versions = self._synced_versions
         v = manager.version(MISSION_TYPE_MISSION)
@@ -308,7 +313,6 @@ class Navigator:
             self._synced_home = home[:2]
             self.set_home(home[0], home[1])
             changed = True
-        manager.current_seq = self.current_seq
         return changed
 
     def set_params(self, params: NavParams) -> None:
