@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 from mavsail import angles, geo
 
@@ -159,9 +159,12 @@ class GuidedMode(Mode):
 
     Heading targets from commands (CONDITION_YAW, NAV_SET_YAW_SPEED) persist; streamed targets
     (SET_ATTITUDE_TARGET, SET_POSITION_TARGET_* yaw, yaw rate or velocity) lapse after ``GUID_TIMEOUT``
-    without renewal and the boat holds the heading it then has. A position target steers straight at the point
-    until it is within ``WP_RADIUS``, then holds the heading it arrived on (issue 4 replaces this with a
-    path-following navigator and loiter).
+    without renewal and the boat holds the heading it then has.
+
+    A position target (DO_REPOSITION, SET_POSITION_TARGET_* positions, a guided mission item) is handed to the
+    ``navigator`` (:class:`mavsail.vehicle.navigator.Navigator`: sail there on a line, then circle the point,
+    a boat cannot stop). Without a navigator the boat steers straight at the point until it is within
+    ``WP_RADIUS``, then holds the heading it arrived on.
     """
 
     number = ROVER_MODE_NUMBERS["GUIDED"]
@@ -172,10 +175,20 @@ class GuidedMode(Mode):
     #: how far a yaw-rate target may lead the boat's heading, degrees (no wind-up when the boat lags)
     RATE_LEAD_LIMIT_DEG: ClassVar[float] = 45.0
 
-    def __init__(self, state: BoatState) -> None:
+    def __init__(self, state: BoatState, navigator: Any = None) -> None:
         super().__init__(state)
+        self.navigator = navigator
         self._clear_targets()
         self.timeout_s = 3.0
+
+    def _stop_navigator(self) -> None:
+        nav = self.navigator
+        if nav is not None and nav.activity == "guided":
+            nav.stop()
+
+    def _navigating(self) -> bool:
+        nav = self.navigator
+        return self._position_ne_m is not None and nav is not None and nav.activity == "guided"
 
     def _clear_targets(self) -> None:
         self._target_wfn_deg: float | None = None
@@ -187,6 +200,7 @@ class GuidedMode(Mode):
 
     def enter(self, now_s: float) -> None:
         self._clear_targets()
+        self._stop_navigator()
         self._last_update_s = now_s
         self._sp_wfn_deg = self.state.y1_wfn_deg
 
@@ -223,6 +237,7 @@ class GuidedMode(Mode):
         """Turn ``turn_cw_deg`` (positive clockwise) from the set point at ``slew_deg_s`` (0 = at once)."""
         base = self._sp_wfn_deg
         self._clear_targets()
+        self._stop_navigator()
         self._sp_wfn_deg = base
         self._target_wfn_deg = base + angles.rate_cw_to_wfn_deg_s(turn_cw_deg)
         self._slew_deg_s = slew_deg_s
@@ -249,13 +264,25 @@ class GuidedMode(Mode):
         """Turn at a steady yaw rate (a streamed target: it lapses after GUID_TIMEOUT)."""
         base = self._sp_wfn_deg
         self._clear_targets()
+        self._stop_navigator()
         self._sp_wfn_deg = base
         self._rate_wfn_deg_s = angles.rate_cw_to_wfn_deg_s(rate_cw_deg_s)
         self._last_update_s = now_s
         self._streamed_until_s = now_s + self.timeout_s
 
     def set_position(self, north_m: float, east_m: float, now_s: float) -> None:
-        """Steer to a point on the tangent plane; it does not lapse."""
+        """Steer to a point on the tangent plane; it does not lapse. Raises ValueError for a bad target."""
+        if not (math.isfinite(north_m) and math.isfinite(east_m)):
+            raise ValueError(f"position target must be finite, got {north_m!r}, {east_m!r}")
+        current = self._position_ne_m
+        if current is not None and abs(current[0] - north_m) < 0.01 and abs(current[1] - east_m) < 0.01:
+            return  # the same target streamed again: keep the leg being sailed
+        if self.navigator is not None:
+            from mavsail.vehicle.navigator import Pose
+
+            st = self.state
+            pose = Pose(st.north_m, st.east_m, st.heading_cw_deg, st.speed_m_s)
+            self.navigator.start_guided_ne(now_s, pose, north_m, east_m)  # NavigatorError is a ValueError
         self._clear_targets()
         self._position_ne_m = (north_m, east_m)
         self._last_update_s = now_s
@@ -272,7 +299,11 @@ class GuidedMode(Mode):
             dt = 0.0
         self._last_update_s = now_s
         st = self.state
-        if self._position_ne_m is not None:
+        if self._navigating():
+            heading = self.navigator.last_output.heading_cw_deg
+            if heading is not None:
+                self._sp_wfn_deg = st.setpoint_for_heading_cw_deg(heading)
+        elif self._position_ne_m is not None:
             n, e = self._position_ne_m
             if geo.distance_m(st.north_m, st.east_m, n, e) <= st.wp_radius_m:
                 self._position_ne_m = None
@@ -315,6 +346,9 @@ class GuidedMode(Mode):
 
     def nav_output(self) -> NavOutput:
         st = self.state
+        if self._navigating():
+            out = self.navigator.last_output
+            return NavOutput(out.nav_bearing_deg, out.target_bearing_deg, out.wp_dist_m, out.xtrack_error_m)
         nav = angles.y1_wfn_to_heading_cw_deg(self._sp_wfn_deg)
         if self._position_ne_m is not None:
             n, e = self._position_ne_m

@@ -94,6 +94,9 @@ _FTP_ERR_UNKNOWN_COMMAND = 7
 _FTP_OPEN_OPCODES = frozenset({3, 4, 6, 11, 12})  # list, open read-only, create, open write-only, ...
 
 
+_NAV_PARAM_NAMES = frozenset({"WP_RADIUS", "LOIT_RADIUS", "MIS_DONE_BEHAVE", "FENCE_ENABLE", "FENCE_ACTION"})
+
+
 def _finite(*values: float) -> bool:
     return all(isinstance(v, (int, float)) and math.isfinite(v) for v in values)
 
@@ -198,10 +201,37 @@ class Vehicle:
         self._manual_until_s = -math.inf
         self._refresh_state(self._boot_s)
 
-        # --- modes and arming
-        self._modes: dict[int, modes_mod.Mode] = {
-            n: cls(self.state) for n, cls in modes_mod.MODE_CLASSES.items()
-        }
+        # --- missions and navigation (issue 4): MissionManager and Navigator, when their modules are there
+        self.mission: Any = None
+        self.navigator: Any = None
+        navigator_modes: tuple[type[modes_mod.Mode], ...] = ()
+        try:
+            from mavsail.vehicle.mission import MissionManager
+        except ImportError:
+            log.info("mavsail.vehicle.mission not available: mission lists answered with count 0")
+        else:
+            self.mission = self._restore_mission(MissionManager, config.initial_mission)
+            self.mission.set_home(self.home_lat_deg, self.home_lon_deg, self.home_alt_m)
+            self.mission.on_guided_target = self._guided_waypoint
+            self.mission.on_set_current = self._mission_set_current
+            try:
+                from mavsail.vehicle.navigator import NAVIGATOR_MODES, Navigator
+            except ImportError:
+                log.info("mavsail.vehicle.navigator not available: no AUTO, RTL, LOITER")
+            else:
+                self.navigator = Navigator(self.plane, self._nav_params())
+                navigator_modes = NAVIGATOR_MODES
+
+        # --- modes and arming: the table of modes.py plus the navigator's modes
+        self._modes: dict[int, modes_mod.Mode] = {}
+        for number, cls in modes_mod.MODE_CLASSES.items():
+            if issubclass(cls, modes_mod.GuidedMode):
+                self._modes[number] = cls(self.state, self.navigator)
+            else:
+                self._modes[number] = cls(self.state)
+        self._navigator_mode_types = navigator_modes
+        for cls in navigator_modes:
+            self._modes[cls.number] = cls(self.state, self.navigator)
         self.armed = False
         initial = int(self._param("INITIAL_MODE"))
         self._mode = self._modes.get(initial, self._modes[modes_mod.ROVER_MODE_NUMBERS["MANUAL"]])
@@ -214,17 +244,6 @@ class Vehicle:
         self.streams = StreamTable(self._boot_s)
         self._param_queues: dict[int, tuple[int, float]] = {}  # link -> (next index, next send time)
         self._unix_offset_us: int | None = None
-
-        # --- missions (issue 4): the missions engineer's MissionManager if present
-        self.mission: Any = None
-        try:
-            from mavsail.vehicle.mission import MissionManager
-        except ImportError:
-            log.info("mavsail.vehicle.mission not available: mission lists answered with count 0")
-        else:
-            self.mission = self._restore_mission(MissionManager, config.initial_mission)
-            self.mission.set_home(self.home_lat_deg, self.home_lon_deg, self.home_alt_m)
-            self.mission.on_guided_target = self._guided_waypoint
 
         self._handlers: dict[str, Callable[[Any, float, int, list[Outgoing]], None]] = {
             "HEARTBEAT": self._on_heartbeat,
@@ -261,6 +280,8 @@ class Vehicle:
             mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: self._cmd_get_message_interval,
             mavlink.MAV_CMD_GET_HOME_POSITION: self._cmd_get_home_position,
             mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH: self._cmd_rtl,
+            mavlink.MAV_CMD_MISSION_START: self._cmd_mission_start,
+            mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: self._cmd_set_mission_current,
         }
 
     # =====================================================================================================
@@ -351,8 +372,19 @@ class Vehicle:
         if guided is None or not self._valid_lat_lon(lat_deg, lon_deg):
             return False
         north_m, east_m = self.plane.to_ne(lat_deg, lon_deg)
-        guided.set_position(north_m, east_m, self._last_now_s)
+        if not self._guided_position(guided, north_m, east_m, self._last_now_s):
+            return False
         self._next_guidance_step = self._steps
+        return True
+
+    def _guided_position(
+        self, guided: modes_mod.GuidedMode, north_m: float, east_m: float, now_s: float
+    ) -> bool:
+        try:
+            guided.set_position(north_m, east_m, now_s)
+        except ValueError as exc:
+            log.info("position target refused: %s", exc)
+            return False
         return True
 
     def receive(self, msg: Any, now_s: float, link: int = 0) -> list[Outgoing]:
@@ -470,12 +502,14 @@ class Vehicle:
         st.speed_m_s = self._speed_m_s
 
     def _guidance(self, t_s: float) -> None:
-        """Once per guidance period: ask the mode for its set point, or take the pilot's rudder."""
+        """Once per guidance period: run the navigator, then ask the mode for its set point (or rudder)."""
         self._refresh_state(t_s)
         if not self.armed:
             self._use_rudder = True
             self._rudder_cmd_left_deg = 0.0
             return
+        if self.navigator is not None:
+            self._navigate(t_s)
         sp = self._mode.setpoint_wfn_deg(t_s)
         if sp is None:
             self._use_rudder = True
@@ -483,6 +517,52 @@ class Vehicle:
         else:
             self._use_rudder = False
             self._setpoint_wfn_deg = sp
+
+    def _pose(self) -> Any:
+        from mavsail.vehicle.navigator import Pose
+
+        st = self.state
+        return Pose(st.north_m, st.east_m, st.heading_cw_deg, st.speed_m_s)
+
+    def _navigate(self, t_s: float) -> None:
+        """One navigator update (missions, RTL, LOITER, GUIDED to a place, the fence) and its events."""
+        nav = self.navigator
+        nav.sync(self.mission)
+        out = nav.update(t_s, self._pose())
+        if out.speed_m_s is not None and out.speed_m_s != self._speed_m_s:
+            if params_mod.PARAM_SPECS["CRUISE_SPEED"].check(out.speed_m_s) is None:
+                self._set_speed(out.speed_m_s)
+        if out.reached or out.current_seq is not None or out.statustexts or out.mode_request is not None:
+            for seq in out.reached:
+                self._pending.append((None, mavlink.MAVLink_mission_item_reached_message(seq)))
+            if out.current_seq is not None:
+                self._pending.append((None, self._mission_current()))
+            for severity, text in out.statustexts:
+                self._statustext(severity, text)
+            if out.mode_request is not None:
+                number = modes_mod.ROVER_MODE_NUMBERS.get(out.mode_request)
+                if number is not None and number != self._mode.number:
+                    self._change_mode(number, t_s)
+
+    def _nav_params(self) -> Any:
+        from mavsail.vehicle.navigator import NavParams
+
+        return NavParams(
+            wp_radius_m=self._param("WP_RADIUS"),
+            loiter_radius_m=self._param("LOIT_RADIUS"),
+            mission_done_mode="LOITER" if self._param("MIS_DONE_BEHAVE") == 1 else "HOLD",
+            fence_action={0: "REPORT", 1: "RTL", 2: "HOLD"}[int(self._param("FENCE_ACTION"))],
+            fence_enabled=self._param("FENCE_ENABLE") != 0,
+        )
+
+    def _mission_set_current(self, seq: int) -> bool:
+        if self.navigator is None:
+            return False
+        return bool(self.navigator.set_current(seq, self.state.t_s, self._pose()))
+
+    def _mission_current(self) -> Any:
+        state = self.navigator.mission_state if self.navigator is not None else 0
+        return self.mission.mission_current_message(state)
 
     def _set_model(self, model: Any) -> None:
         self._model = model
@@ -556,6 +636,8 @@ class Vehicle:
             self._set_model(new_model)
         elif name == "GUID_TIMEOUT":
             self._apply_guided_timeout()
+        elif name in _NAV_PARAM_NAMES and self.navigator is not None:
+            self.navigator.set_params(self._nav_params())
         elif name == "SYSID_THISMAV" and self.mission is not None:
             self.mission.sysid = int(value)
         elif name == "FS_GCS_ENABLE" and value == 0 and self.failsafe:
@@ -809,7 +891,7 @@ class Vehicle:
                 e = self._east_m + x * math.sin(h) + y * math.cos(h)
             else:
                 return
-            guided.set_position(n, e, now_s)
+            self._guided_position(guided, n, e, now_s)
             return
         self._streamed_yaw_targets(guided, msg, mask, frame, now_s)
 
@@ -826,7 +908,7 @@ class Vehicle:
             if not self._valid_lat_lon(lat, lon):
                 return
             n, e = self.plane.to_ne(lat, lon)
-            guided.set_position(n, e, now_s)
+            self._guided_position(guided, n, e, now_s)
             return
         self._streamed_yaw_targets(guided, msg, mask, mavlink.MAV_FRAME_LOCAL_NED, now_s)
 
@@ -917,12 +999,17 @@ class Vehicle:
             return _FAILED
         if mode is self._mode:
             return _ACCEPTED
+        if self.navigator is not None:
+            self.navigator.sync(self.mission)  # AUTO needs the mission as uploaded by now
         try:
             mode.enter(now_s)
         except modes_mod.ModeRefused as exc:
             self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Mode change to {mode.name} failed: {exc}")
             return _FAILED
         self._mode = mode
+        if self.navigator is not None and not isinstance(mode, self._navigator_mode_types):
+            if not isinstance(mode, modes_mod.GuidedMode):
+                self.navigator.stop()
         if self.armed:
             mode.on_arm(now_s)
         self._next_guidance_step = self._steps
@@ -1044,7 +1131,11 @@ class Vehicle:
         if guided is None:
             return _FAILED
         n, e = self.plane.to_ne(lat, lon)
-        guided.set_position(n, e, now_s)
+        try:
+            guided.set_position(n, e, now_s)
+        except ValueError as exc:
+            self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Reposition refused: {exc}")
+            return _DENIED
         self._next_guidance_step = self._steps
         return _ACCEPTED
 
@@ -1121,6 +1212,22 @@ class Vehicle:
         if number not in self._modes:
             return _UNSUPPORTED
         return self._change_mode(number, now_s)
+
+    def _cmd_mission_start(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
+        number = modes_mod.ROVER_MODE_NUMBERS["AUTO"]
+        if number not in self._modes:
+            return _UNSUPPORTED
+        return self._change_mode(number, now_s)
+
+    def _cmd_set_mission_current(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
+        if self.navigator is None:
+            return _UNSUPPORTED
+        if not _finite(c.p1) or c.p1 != math.floor(c.p1) or c.p1 < 0:
+            return _DENIED
+        if not self._mission_set_current(int(c.p1)):
+            return _DENIED
+        self._pending.append((None, self._mission_current()))
+        return _ACCEPTED
 
     # =====================================================================================================
     # timers
@@ -1283,7 +1390,7 @@ class Vehicle:
             )
         if msg_id == m.MAVLINK_MSG_ID_MISSION_CURRENT:
             if self.mission is not None:
-                return self.mission.mission_current_message()
+                return self._mission_current()
             return m.MAVLink_mission_current_message(0, 0, m.MISSION_STATE_NO_MISSION, 0)
         if msg_id == m.MAVLINK_MSG_ID_HOME_POSITION:
             n, e = self.plane.to_ne(self.home_lat_deg, self.home_lon_deg)
