@@ -18,7 +18,7 @@ from mavsail.angles import (
     y1_wfn_to_heading_cw_deg,
 )
 from mavsail.geo import LocalTangentPlane
-from mavsail.model import YawStepper, final_model
+from mavsail.model import PRESETS, YawStepper, final_model
 from mavsail.vehicle.mission import MissionItem, MissionManager
 from mavsail.vehicle.navigator import (
     MISSION_STATE_ACTIVE,
@@ -87,10 +87,11 @@ class SimBoat:
         heading_cw_deg: float = 0.0,
         speed_m_s: float = 4.0,
         seed: int = 1,
+        model=None,
     ) -> None:
         self.nav = nav
         self.dt_s = 0.01
-        self.model = final_model(limit_mode="rudder")
+        self.model = final_model(limit_mode="rudder") if model is None else model
         self.speed_m_s = speed_m_s
         self.stepper = YawStepper(
             self._model(speed_m_s),
@@ -198,6 +199,41 @@ def test_square_route_every_waypoint_in_order_and_close_to_the_legs() -> None:
     print(f"square route: worst cross-track {all_xt:.2f} m overall, {settled:.2f} m 30 m after each corner")
     assert all_xt < 4.0
     assert settled < 1.5
+
+
+def _variant(name: str):
+    base = final_model(limit_mode="rudder")
+    if name == "table 1 boat (3 m/s, I 100)":
+        return dataclasses.replace(base, boat=PRESETS["table1"])
+    if name == "rudder limit as the paper codes it (3.5 deg)":
+        return final_model(limit_mode="paper")
+    if name == "no derivative gain":
+        return dataclasses.replace(base, controller=dataclasses.replace(base.controller, gd=0.0))
+    if name == "latency 0.07 s":
+        return dataclasses.replace(base, controller=dataclasses.replace(base.controller, latency_s=0.07))
+    raise KeyError(name)
+
+
+@pytest.mark.parametrize(
+    "variant",
+    [
+        "table 1 boat (3 m/s, I 100)",
+        "rudder limit as the paper codes it (3.5 deg)",
+        "no derivative gain",
+        "latency 0.07 s",
+    ],
+)
+def test_square_route_with_other_boats_and_gains(variant: str) -> None:
+    model = _variant(variant)
+    nav = mission_nav(SQUARE)
+    boat = SimBoat(nav, speed_m_s=model.boat.speed_m_s, model=model)
+    nav.start_mission(0.0, boat.pose)
+    boat.run(400.0, until=lambda out: out.mode_request is not None)
+    assert boat.reached == [1, 2, 3, 4]
+    overall = float(np.abs(np.array(boat.track)[:, 3]).max())
+    print(f"{variant}: worst cross-track {overall:.2f} m, {worst_cross_track_m(boat):.2f} m after 30 m")
+    assert overall < 4.0
+    assert worst_cross_track_m(boat) < 1.5
 
 
 def test_route_file_loaded_as_mavproxy_does_is_sailed() -> None:
