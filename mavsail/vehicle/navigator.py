@@ -28,6 +28,13 @@ NAV_RETURN_TO_LAUNCH (sail home, then circle it: the mission ends there); NAV_SE
 param2 m/s, param3 > 0 relative; done when the heading is reached); CONDITION_YAW (param1 angle, param2
 deg/s slew, param3 direction, param4 relative; done when reached); DO_CHANGE_SPEED (param2 m/s, <= 0 no
 change); DO_JUMP (param1 seq, param2 repeats, -1 for ever).
+
+Wiring into a vehicle (what :class:`mavsail.vehicle.Vehicle` does): build one ``Navigator(plane, params)``,
+add the modes of :data:`NAVIGATOR_MODES` as ``cls(state, navigator)``, set the mission manager's
+``on_set_current`` hook, and once per guidance tick (armed) call ``navigator.sync(manager)`` then
+``navigator.update(now_s, pose)`` *before* asking the mode for its set point; send the events
+(``MissionManager.event_messages`` builds them), apply ``speed_m_s`` and ``mode_request``; call
+:meth:`Navigator.stop` when a mode outside :data:`NAVIGATOR_MODES` is entered.
 """
 
 from __future__ import annotations
