@@ -98,13 +98,22 @@ def cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / CLK_TCK
 
 
+class BoatSilent(RuntimeError):
+    """The boat sent no ATTITUDE in time (it died, or the machine is far too busy)."""
+
+
 def wait_attitude(station: Station, timeout_s: float = 20.0):
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         for t, msg in station.read(0.5):
             if msg.get_type() == "ATTITUDE":
                 return t, msg
-    raise SystemExit("the boat sent no ATTITUDE: is it broken?")
+    raise BoatSilent("the boat sent no ATTITUDE")
+
+
+def _explain(proc: subprocess.Popen) -> str:
+    err = stop_boat(proc)
+    return f"the boat sent no ATTITUDE (exit code {proc.returncode}); its stderr:\n{err}"
 
 
 def bench_real_time(window_s: float) -> dict:
@@ -129,8 +138,11 @@ def bench_real_time(window_s: float) -> dict:
         return {"cpu_pct": 100.0 * (c1 - c0) / (time.monotonic() - t0_wall),
                 "drift_pct": 100.0 * (sim_s - wall_s) / wall_s, "window_s": wall_s,
                 "msgs_per_s": station.messages / (time.monotonic() - t0_wall + 2.0)}
+    except BoatSilent:
+        raise SystemExit(_explain(proc)) from None
     finally:
-        stop_boat(proc)
+        if proc.poll() is None:
+            stop_boat(proc)
         station.close()
 
 
@@ -154,8 +166,11 @@ def bench_speedup(factor: float, window_s: float) -> dict:
         achieved = (last.time_boot_ms - first.time_boot_ms) / 1000.0 / wall_s
         return {"requested": factor, "achieved": achieved, "cpu_pct": 100 * (cpu_s(proc.pid) - c0) / wall_s,
                 "gcs_msgs_per_s": (station.messages - n0) / wall_s}
+    except BoatSilent:
+        raise SystemExit(_explain(proc)) from None
     finally:
-        stop_boat(proc)
+        if proc.poll() is None:
+            stop_boat(proc)
         station.close()
 
 
@@ -185,8 +200,11 @@ def bench_ack_latency(count: int) -> dict:
                         latencies_ms.append(1000.0 * (t_recv - t_send))
                         got = True
             time.sleep(0.05)
+    except BoatSilent:
+        raise SystemExit(_explain(proc)) from None
     finally:
-        stop_boat(proc)
+        if proc.poll() is None:
+            stop_boat(proc)
         station.close()
     latencies_ms.sort()
     q = statistics.quantiles(latencies_ms, n=100) if len(latencies_ms) >= 2 else [float("nan")] * 99
