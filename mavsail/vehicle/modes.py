@@ -322,7 +322,7 @@ class GuidedMode(Mode):
             step = self._slew_deg_s * dt
             self._sp_wfn_deg = (
                 self._target_wfn_deg
-                if step <= 0.0 or abs(gap) <= step
+                if self._slew_deg_s <= 0.0 or abs(gap) <= step
                 else (self._sp_wfn_deg + math.copysign(step, gap))
             )
         return self._sp_wfn_deg
