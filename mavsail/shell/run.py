@@ -320,18 +320,27 @@ def _configure_logging(level: str) -> None:
 def main(args: argparse.Namespace) -> int:
     """Run the boat until Ctrl-C or SIGTERM; return the exit code (0 clean stop, 2 usage error, 1 failure)."""
     _configure_logging(args.log_level)
-    try:
-        boat, lines = build_boat(args)
-    except UsageError as exc:
-        print(f"mavsail run: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    loop = LiveLoop([boat], SpeedupClock(args.speedup))
+    loop: LiveLoop | None = None
+    stop_requested: list[int] = []
 
     def _stop(signum: int, frame: object) -> None:
         logger.info("stopping (%s)", signal.Signals(signum).name)
-        loop.stop()
+        stop_requested.append(signum)
+        if loop is not None:
+            loop.stop()
 
+    # installed before the boat is built, so a signal during start-up is a clean stop too
     previous = {sig: signal.signal(sig, _stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        boat, lines = build_boat(args)
+    except UsageError as exc:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        print(f"mavsail run: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    loop = LiveLoop([boat], SpeedupClock(args.speedup))
+    if stop_requested:
+        loop.stop()
     for line in lines:
         logger.info("%s", line)
     try:
