@@ -69,9 +69,11 @@ class LockstepGcs:
         return self._deliver(replies)
 
     def send_bytes(self, data: bytes) -> list[Any]:
-        """Feed raw bytes (for malformed input); return the vehicle's replies."""
+        """Feed raw bytes as one datagram (a fresh parser, nothing carries over); return the replies."""
+        parser = mavlink.MAVLink(None)
+        parser.robust_parsing = True
         replies: list[Outgoing] = []
-        for parsed in self._vehicle_rx.parse_buffer(data) or []:
+        for parsed in parser.parse_buffer(data) or []:
             replies.extend(self.vehicle.receive(parsed, self.now_s, self.link))
         return self._deliver(replies)
 
