@@ -257,3 +257,20 @@ def test_signing_signs_output_and_drops_unsigned_input_except_radio_status(liste
     wrong.signing.secret_key = signing_key_from_passphrase("other")
     wrong.robust_parsing = True
     assert wrong.parse_buffer(raw)[0].get_type() == "BAD_DATA"
+
+
+def test_one_read_takes_a_bounded_number_of_datagrams_so_floods_cannot_starve_the_loop(listener):
+    from mavsail.shell.links import MAX_DATAGRAMS_PER_READ
+
+    link = open_link("udpin:127.0.0.1:0", 0)
+    packet = _packet(_heartbeat())
+    try:
+        for _ in range(MAX_DATAGRAMS_PER_READ + 10):
+            listener.sendto(packet, ("127.0.0.1", link.local_port))
+        select.select(link.sockets(), [], [], 1.0)
+        first = link.read(link.sockets()[0])
+        second = link.read(link.sockets()[0])
+    finally:
+        link.close()
+    assert len(first) == MAX_DATAGRAMS_PER_READ
+    assert len(second) == 10

@@ -101,3 +101,43 @@ def test_malformed_datagrams_are_counted_and_the_boat_keeps_going(gcs, mavsail_r
     malformed = int(line.split("(")[1].split()[0])
     assert malformed >= 290, line
     assert math.isfinite(att2.yaw)
+
+
+def test_a_flood_of_valid_messages_does_not_starve_telemetry(gcs, mavsail_run):
+    import threading
+
+    boat = mavsail_run("--out", gcs.out_url)
+    gcs.wait_heartbeat()
+    gcs.recv("ATTITUDE")
+    boat_addr = next(iter(gcs.conn.clients))
+    packet = gcs.mav.heartbeat_encode(6, 8, 0, 0, 4, 3).pack(gcs.mav)
+    stop = threading.Event()
+    sent = [0]
+
+    def flood() -> None:
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            while not stop.is_set():
+                for _ in range(100):
+                    s.sendto(packet, boat_addr)
+                sent[0] += 100
+
+    flooder = threading.Thread(target=flood, daemon=True)
+    flooder.start()
+    try:
+        first = gcs.recv("ATTITUDE")
+        t0 = time.monotonic()
+        last = first
+        while time.monotonic() - t0 < 2.0:
+            att = gcs.recv("ATTITUDE", 1.0)
+            assert att is not None, "telemetry stopped under a flood"
+            last = att
+    finally:
+        stop.set()
+        flooder.join(5)
+    assert sent[0] > 10_000
+    # real time keeps running under the flood: about 2 s of ATTITUDE in 2 s
+    assert (last.time_boot_ms - first.time_boot_ms) / 1000.0 > 1.5
+    # the flood may still fill the boat's receive buffer for a moment (the kernel drops what does not
+    # fit, our request included): retry as a ground station does
+    assert any(gcs.param_read("HDG_GP", timeout_s=1.0) is not None for _ in range(3))
+    assert boat.stop() == 0

@@ -39,6 +39,8 @@ logger = logging.getLogger(__name__)
 LINK_KINDS = ("udpout", "udpin", "tcpin")
 _MAX_DATAGRAM_BYTES = 65535
 _MAX_TCP_CLIENTS = 8
+#: datagrams one ``read`` takes from a socket, so that a flood cannot starve the physics and telemetry
+MAX_DATAGRAMS_PER_READ = 64
 _MAX_TCP_BACKLOG_BYTES = 256 * 1024
 
 DatagramFilter = Callable[[bytes], list[bytes]]
@@ -313,7 +315,7 @@ class UdpLink(Link):
 
     def read(self, sock: socket.socket) -> list[mavlink2.MAVLink_message]:
         messages: list = []
-        while True:
+        for _ in range(MAX_DATAGRAMS_PER_READ):
             try:
                 data, sender = sock.recvfrom(_MAX_DATAGRAM_BYTES)
             except (BlockingIOError, InterruptedError):
@@ -333,6 +335,7 @@ class UdpLink(Link):
                                 self.number, self.address.url, *sender)
                 self._peer = sender
             messages.extend(self._parse(self._codec, data, whole_datagram=True))
+        return messages  # more may be waiting: the loop's next select sees them at once
 
     def _write(self, datagram: bytes) -> None:
         if self._peer is None:
