@@ -215,11 +215,12 @@ class Vehicle:
             self.mission.on_guided_target = self._guided_waypoint
             self.mission.on_set_current = self._mission_set_current
             try:
-                from mavsail.vehicle.navigator import NAVIGATOR_MODES, Navigator
+                from mavsail.vehicle.navigator import NAVIGATOR_MODES, Navigator, Pose
             except ImportError:
                 log.info("mavsail.vehicle.navigator not available: no AUTO, RTL, LOITER")
             else:
                 self.navigator = Navigator(self.plane, self._nav_params())
+                self._pose_type = Pose
                 navigator_modes = NAVIGATOR_MODES
 
         # --- modes and arming: the table of modes.py plus the navigator's modes
@@ -447,7 +448,12 @@ class Vehicle:
     # physics
     # =====================================================================================================
     def _advance(self, now_s: float) -> None:
-        """Step physics in fixed steps up to ``now_s`` (time never runs backwards)."""
+        """Step physics in fixed steps up to ``now_s`` (time never runs backwards).
+
+        Between guidance updates (every 20 ms) the set point or rudder is fixed, so the steps run in a tight
+        loop and the position moves once per chunk along the chunk's mean heading (the midpoint rule: for
+        a 20 ms chunk the error against per-step integration is below a millimetre at this boat's turn rates).
+        """
         if not now_s > self._last_now_s:  # also refuses NaN
             return
         self._last_now_s = now_s
@@ -458,7 +464,6 @@ class Vehicle:
         stepper = self._stepper
         dt = self._dt_s
         to_cw = angles.y1_wfn_to_heading_cw_deg
-        cos, sin, radians = math.cos, math.sin, math.radians
         north, east = self._north_m, self._east_m
         while steps < target:
             if steps >= self._next_guidance_step:
@@ -466,27 +471,24 @@ class Vehicle:
                 self._north_m, self._east_m = north, east
                 self._guidance(self._boot_s + steps * dt)
                 self._next_guidance_step = steps + self._guidance_every
-            # the set point / rudder stay fixed between guidance updates; speed changes only there too
-            v_dt = self._speed_m_s * dt
-            nxt = min(target, self._next_guidance_step)
+            n = min(target, self._next_guidance_step) - steps
+            y1_start = stepper.y1_wfn_deg
             if self._use_rudder:
                 rudder = self._rudder_cmd_left_deg
                 step_rudder = stepper.step_rudder
-                while steps < nxt:
+                for _ in range(n):
                     step_rudder(rudder)
-                    h = radians(to_cw(stepper.y1_wfn_deg))
-                    north += v_dt * cos(h)
-                    east += v_dt * sin(h)
-                    steps += 1
             else:
                 sp = self._setpoint_wfn_deg
                 step = stepper.step
-                while steps < nxt:
+                for _ in range(n):
                     step(sp)
-                    h = radians(to_cw(stepper.y1_wfn_deg))
-                    north += v_dt * cos(h)
-                    east += v_dt * sin(h)
-                    steps += 1
+            # y1 is continuous, so the mean of the two ends is the mean heading of the chunk
+            h = math.radians(to_cw(0.5 * (y1_start + stepper.y1_wfn_deg)))
+            run_m = self._speed_m_s * dt * n
+            north += run_m * math.cos(h)
+            east += run_m * math.sin(h)
+            steps += n
         self._steps = steps
         self._north_m, self._east_m = north, east
         self._refresh_state(self._boot_s + steps * dt)
@@ -519,15 +521,15 @@ class Vehicle:
             self._setpoint_wfn_deg = sp
 
     def _pose(self) -> Any:
-        from mavsail.vehicle.navigator import Pose
-
         st = self.state
-        return Pose(st.north_m, st.east_m, st.heading_cw_deg, st.speed_m_s)
+        return self._pose_type(st.north_m, st.east_m, st.heading_cw_deg, st.speed_m_s)
 
     def _navigate(self, t_s: float) -> None:
         """One navigator update (missions, RTL, LOITER, GUIDED to a place, the fence) and its events."""
         nav = self.navigator
         nav.sync(self.mission)
+        if nav.activity == "idle" and not nav.has_fence:
+            return  # nothing to steer or check: skip the update (HOLD, MANUAL, GUIDED by heading)
         out = nav.update(t_s, self._pose())
         if out.speed_m_s is not None and out.speed_m_s != self._speed_m_s:
             if params_mod.PARAM_SPECS["CRUISE_SPEED"].check(out.speed_m_s) is None:
