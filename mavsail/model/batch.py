@@ -165,11 +165,15 @@ class BatchYawStepper:
             self._plans = [self._plan_common(float(u[0]) - cf) for cf in (0.0, 0.5, 1.0)]
         elif self._kind == "per_boat":
             self._plans_pb = [self._plan_per_boat(u - cf) for cf in (0.0, 0.5, 1.0)]
-            # the delay line twice over (slot j and j + size hold the same entry), interleaved per boat, so
-            # a read at slot base + size - m never wraps: its flat index is a constant plus base * n
-            ring2 = np.zeros((2 * size * n, 6))
-            ring2[:, 0] = np.tile(y0, 2 * size)
-            self._ring2 = ring2
+            # the delay line twice over (slot j and j + size hold the same entry) so a read at slot
+            # base + size - m never wraps: its flat row is a constant plus base * n. Ring A holds what an
+            # interval needs from its start (y1, rate, right derivatives), ring B from its end (left ones).
+            self._ring_a = np.zeros((2 * size * n, 4))
+            self._ring_a[:, 0] = np.tile(y0, 2 * size)
+            self._ring_b = self._ring_a.copy()
+            self._gather_a = np.empty((n, 4))
+            self._gather_b = np.empty((n, 4))
+            self._block = np.empty((n, 4))
             self._ry_pb = y0.copy()
             self._rr_pb = np.zeros(n)
         # constants of the law, in radians of rudder
@@ -199,8 +203,8 @@ class BatchYawStepper:
         return (-m, -m + 1, 2 * th3 - 3 * th2 + 1, (th3 - 2 * th2 + th) * dt,
                 -2 * th3 + 3 * th2, (th3 - th2) * dt)
 
-    def _plan_per_boat(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Flat row offsets (relative to slot ``base + size``) and Hermite weights ``(n, 1)`` per boat."""
+    def _plan_per_boat(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Flat row offsets (relative to slot ``base + size``) and Hermite weights ``(n, 4)`` per boat."""
         nearest = np.round(u)
         is_point = np.abs(u - nearest) < _INT_TOL
         m = np.where(is_point, nearest, np.ceil(u)).astype(np.int64)
@@ -210,8 +214,11 @@ class BatchYawStepper:
         cols = np.arange(self._n, dtype=np.int64)
         off_a = -m * self._n + cols
         off_b = (-m + np.where(is_point, 0, 1)) * self._n + cols
-        w = np.stack([2 * th3 - 3 * th2 + 1, (th3 - 2 * th2 + th) * dt, -2 * th3 + 3 * th2, (th3 - th2) * dt])
-        return off_a, off_b, w[:, :, None]
+        wa, wfa = 2 * th3 - 3 * th2 + 1, (th3 - 2 * th2 + th) * dt
+        wb, wfb = -2 * th3 + 3 * th2, (th3 - th2) * dt
+        weights_a = np.stack([wa, wa, wfa, wfa], axis=1)  # against (y1, rate, fy_right, fr_right) at a
+        weights_b = np.stack([wb, wb, wfb, wfb], axis=1)  # against (y1, rate, fy_left, fr_left) at b
+        return off_a, off_b, weights_a, weights_b
 
     # ------------------------------------------------------------------ state
     @property
@@ -311,16 +318,17 @@ class BatchYawStepper:
         return oy, orr
 
     def _lag_gather(self, plan: tuple, base: int) -> tuple[np.ndarray, np.ndarray]:
-        """Lagged (y1, rate) with a latency per boat: one gather of the interleaved doubled ring per end."""
-        off_a, off_b, w = plan
+        """Lagged (y1, rate) with a latency per boat: one gather from each interleaved ring."""
+        off_a, off_b, weights_a, weights_b = plan
         shift = (base + self._size) * self._n
-        ga = np.take(self._ring2, off_a + shift, axis=0)  # (n, 6): y, r, fy_right, fr_right, fy_left, fr_left
-        gb = np.take(self._ring2, off_b + shift, axis=0)
-        lag = ga[:, 0:2] * w[0]
-        lag += ga[:, 2:4] * w[1]
-        lag += gb[:, 0:2] * w[2]
-        lag += gb[:, 4:6] * w[3]
-        return lag[:, 0], lag[:, 1]
+        ga = np.take(self._ring_a, off_a + shift, axis=0, out=self._gather_a)
+        gb = np.take(self._ring_b, off_b + shift, axis=0, out=self._gather_b)
+        ga *= weights_a
+        gb *= weights_b
+        ga += gb
+        lag = np.empty((2, self._n))
+        np.add(ga[:, 0:2], ga[:, 2:4], out=lag.T)
+        return lag[0], lag[1]
 
     # ------------------------------------------------------------------ stepping
     def step(self, setpoint_wfn_deg: float | np.ndarray) -> None:
@@ -436,16 +444,18 @@ class BatchYawStepper:
             frl[s1] = fr1
         else:
             n = self._n
-            ring2 = self._ring2
+            blk = self._block
             for row in (base, base + size):
-                ring2[row * n:(row + 1) * n, 2] = fy0
-                ring2[row * n:(row + 1) * n, 3] = fr0
+                ring = self._ring_a[row * n:(row + 1) * n]
+                ring[:, 2] = fy0
+                ring[:, 3] = fr0
+            blk[:, 0] = y_new
+            blk[:, 1] = r_new
+            blk[:, 2] = fy1
+            blk[:, 3] = fr1
             for row in (s1, s1 + size):
-                blk = ring2[row * n:(row + 1) * n]
-                blk[:, 0] = y_new
-                blk[:, 1] = r_new
-                blk[:, 4] = fy1
-                blk[:, 5] = fr1
+                self._ring_b[row * n:(row + 1) * n] = blk
+                self._ring_a[row * n:(row + 1) * n, 0:2] = blk[:, 0:2]
             self._ry_pb = y_new.copy()
             self._rr_pb = r_new.copy()
         self._cache = (next_k1, rl1.copy())

@@ -37,6 +37,24 @@ MIN_HISTORY_S = 1.0
 _INT_TOL = 1e-9
 
 
+def _make_law(mode: int, gp: float, lim: float):  # type: ignore[no-untyped-def]
+    """The rudder law of Eq. (13)/(17) for one mode with its constants bound (see ``rudder_left_deg``)."""
+    if mode == 0:
+        def law(e: float, x: float) -> float:
+            return gp * (e + x)
+    elif mode == 1:
+        def law(e: float, x: float) -> float:
+            m = abs(e + x)
+            if m > lim:
+                m = lim
+            return gp * m if e > 0.0 else (-gp * m if e < 0.0 else 0.0)
+    else:
+        def law(e: float, x: float) -> float:
+            ra = gp * (e + x)
+            return lim if ra > lim else (-lim if ra < -lim else ra)
+    return law
+
+
 def _lag_plan(u_steps: float, dt_s: float) -> tuple[int, int, float, float, float, float]:
     """Weights of the lagged value ``u_steps`` steps before t_k: (offset_a, offset_b, wa, wfa, wb, wfb).
 
@@ -221,9 +239,14 @@ class YawStepper:
         if self._noise_std > 0.0 and self._rng is None:
             self._rng = np.random.default_rng()
         old_c = self._model.controller
-        if (old_c.noise_std_deg, old_c.noise_hold_s) != (c.noise_std_deg, c.noise_hold_s) or self._k == 0:
+        if self._noise_std == 0.0:
+            self._noise = 0.0
+            self._noise_next_t = math.inf  # never draw
+        elif (old_c.noise_std_deg, old_c.noise_hold_s) != (c.noise_std_deg, c.noise_hold_s) or self._k == 0:
             self._noise = 0.0
             self._noise_next_t = -math.inf  # draw afresh on the next step under the new noise settings
+        self._law_fn = _make_law(self._mode, self._gp, self._lim)
+        self._a0_cache: tuple[float, float] | None = None
         tau = c.latency_s
         dt = self._dt
         self._tau = tau
@@ -274,23 +297,6 @@ class YawStepper:
                 # a fresh draw at every step: the stage at t + dt (and the next step's first) take the next
                 self._noise_next_t = t + 0.999 * self._dt
         return self._noise
-
-    def _law(self, error: float, noise: float) -> float:
-        mode = self._mode
-        if mode == 0:
-            return self._gp * (error + noise)
-        if mode == 1:
-            mag = abs(error + noise)
-            if mag > self._lim:
-                mag = self._lim
-            if error > 0.0:
-                return self._gp * mag
-            if error < 0.0:
-                return -self._gp * mag
-            return 0.0
-        ra = self._gp * (error + noise)
-        lim = self._lim
-        return lim if ra > lim else (-lim if ra < -lim else ra)
 
     def _finish(self, y_new: float, r_new: float, fy0: float, fr0: float, fy_end: float, fr_end: float,
                 rudder: float, error0: float) -> None:
@@ -366,6 +372,7 @@ class YawStepper:
                 x1 = self._noise if t + dt < self._noise_next_t else self._noise_at(t + dt)
             mode = self._mode
             gp = self._gp
+            cache = self._a0_cache
             if mode == 1:
                 # appendix 5.2: sign(e) * Gp * min(|e + X|, 35); the noise only inside abs()
                 lim = self._lim
@@ -387,13 +394,17 @@ class YawStepper:
                 ra_h = lim if ra_h > lim else (-lim if ra_h < -lim else ra_h)
                 ra1 = gp * (e1 + x1)
                 ra1 = lim if ra1 > lim else (-lim if ra1 < -lim else ra1)
-            a0 = accel * sin(ra0 * _DEG)
+            # the stage at t is usually the last step's stage at t + dt (same lagged inputs and noise):
+            # the same rudder angle, so the same sine
+            a0 = cache[1] if cache is not None and cache[0] == ra0 else accel * sin(ra0 * _DEG)
             ah = accel * sin(ra_h * _DEG)
             a1 = accel * sin(ra1 * _DEG)
+            self._a0_cache = (ra1, a1)
         else:
             e0 = 0.0
             ra0 = rudder_cmd
             a0 = ah = a1 = accel * sin(ra0 * _DEG)
+            self._a0_cache = None
         damp = self._damp
         y = self._y
         r = self._r
@@ -444,25 +455,28 @@ class YawStepper:
             t = self._t0 + self._k * dt
             gd = self._gd
             iz = self._gi * self._integral
+            law = self._law_fn
+            x0 = self._noise if t < self._noise_next_t else self._noise_at(t)
             e0 = sp - y - gd * r + iz
-            ra0 = self._law(e0, self._noise_at(t))
-            k1y = r
-            k1r = accel * math.sin(ra0 * _DEG) - damp * r
-            y2 = y + hh * k1y
+            ra0 = law(e0, x0)
+            k1r = accel * sin(ra0 * _DEG) - damp * r
+            y2 = y + hh * r
             r2 = r + hh * k1r
-            xh = self._noise_at(t + hh)
-            k2r = accel * math.sin(self._law(sp - y2 - gd * r2 + iz, xh) * _DEG) - damp * r2
+            xh = self._noise if t + hh < self._noise_next_t else self._noise_at(t + hh)
+            k2r = accel * sin(law(sp - y2 - gd * r2 + iz, xh) * _DEG) - damp * r2
             y3 = y + hh * r2
             r3 = r + hh * k2r
-            k3r = accel * math.sin(self._law(sp - y3 - gd * r3 + iz, xh) * _DEG) - damp * r3
+            k3r = accel * sin(law(sp - y3 - gd * r3 + iz, xh) * _DEG) - damp * r3
             y4 = y + dt * r3
             r4 = r + dt * k3r
-            x1 = self._noise_at(t + dt)
-            a1 = accel * math.sin(self._law(sp - y4 - gd * r4 + iz, x1) * _DEG)
+            x1 = self._noise if t + dt < self._noise_next_t else self._noise_at(t + dt)
+            a1 = accel * sin(law(sp - y4 - gd * r4 + iz, x1) * _DEG)
             k4r = a1 - damp * r4
-            y_new = y + dt / 6.0 * (k1y + 2.0 * (r2 + r3) + r4)
+            y_new = y + dt / 6.0 * (r + 2.0 * (r2 + r3) + r4)
             r_new = r + dt / 6.0 * (k1r + 2.0 * (k2r + k3r) + k4r)
-            a_end = accel * math.sin(self._law(sp - y_new - gd * r_new + iz, x1) * _DEG)
+            # the left derivative kept for the delay line (read only if a latency is set later) uses the
+            # rudder of the last stage rather than a fifth evaluation at the new state: O(dt^3) apart
+            a_end = a1
         else:
             e0 = 0.0
             ra0 = rudder_cmd
@@ -517,7 +531,7 @@ class YawStepper:
                 rl = rs - tau * ks_r[i - 1]
             if rudder_cmd is None:
                 err = sp - yl - gd * rl + iz
-                ra = self._law(err, self._noise_at(t + cfrac[i] * dt))
+                ra = self._law_fn(err, self._noise_at(t + cfrac[i] * dt))
                 if i == 0:
                     e0 = err
             else:
