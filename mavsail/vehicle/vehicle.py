@@ -535,12 +535,9 @@ class Vehicle:
             if params_mod.PARAM_SPECS["CRUISE_SPEED"].check(out.speed_m_s) is None:
                 self._set_speed(out.speed_m_s)
         if out.reached or out.current_seq is not None or out.statustexts or out.mode_request is not None:
-            for seq in out.reached:
-                self._pending.append((None, mavlink.MAVLink_mission_item_reached_message(seq)))
-            if out.current_seq is not None:
-                self._pending.append((None, self._mission_current()))
-            for severity, text in out.statustexts:
-                self._statustext(severity, text)
+            self._pending.extend(self.mission.event_messages(out, nav.mission_state))
+            for _, text in out.statustexts:
+                log.info("STATUSTEXT %s", text)
             if out.mode_request is not None:
                 number = modes_mod.ROVER_MODE_NUMBERS.get(out.mode_request)
                 if number is not None and number != self._mode.number:

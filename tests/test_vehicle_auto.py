@@ -1,0 +1,191 @@
+"""The vehicle's wiring of missions and the navigator: AUTO, RTL, LOITER, events, restore, failsafe RTL."""
+
+from __future__ import annotations
+
+import math
+
+from pymavlink.dialects.v20 import ardupilotmega as M
+
+from mavsail.vehicle import Vehicle, VehicleConfig
+from mavsail.vehicle.harness import LockstepGcs
+
+SQUARE_NE = [(100.0, 0.0), (100.0, 100.0), (0.0, 100.0), (0.0, 0.0)]
+
+
+def make(**cfg):
+    vehicle = Vehicle(VehicleConfig(seed=2, **cfg), 0.0)
+    gcs = LockstepGcs(vehicle, 0.0)
+    gcs.run_until(0.0)
+    return vehicle, gcs
+
+
+def result(msgs, command):
+    acks = [m for m in msgs if m.get_type() == "COMMAND_ACK" and m.command == command]
+    assert len(acks) == 1
+    return acks[0].result
+
+
+def upload(gcs, points_ne, mission_type=0, command=M.MAV_CMD_NAV_WAYPOINT):
+    vehicle = gcs.vehicle
+    home = [(vehicle.home_lat_deg, vehicle.home_lon_deg)] if mission_type == 0 else []
+    latlons = home + [vehicle.plane.to_lat_lon(n, e) for n, e in points_ne]
+    out = gcs.send(M.MAVLink_mission_count_message(1, 1, len(latlons), mission_type))
+    for seq, (lat, lon) in enumerate(latlons):
+        cmd = M.MAV_CMD_NAV_WAYPOINT if mission_type == 0 else command
+        p1 = len(latlons) if mission_type == 1 else 0
+        out = gcs.send(
+            M.MAVLink_mission_item_int_message(
+                1,
+                1,
+                seq,
+                M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                cmd,
+                0,
+                1,
+                p1,
+                0,
+                0,
+                0,
+                int(round(lat * 1e7)),
+                int(round(lon * 1e7)),
+                0,
+                mission_type,
+            )
+        )
+    acks = [m for m in out if m.get_type() == "MISSION_ACK"]
+    assert acks and acks[-1].type == M.MAV_MISSION_ACCEPTED, out
+
+
+def test_auto_sails_the_square_reaching_every_waypoint_in_order():
+    vehicle, gcs = make()
+    upload(gcs, SQUARE_NE)
+    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    assert (
+        result(gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 10), M.MAV_CMD_DO_SET_MODE) == M.MAV_RESULT_ACCEPTED
+    )
+    reached, currents, worst_xtrack, where = [], [], 0.0, {}
+
+    def on(t, m):
+        nonlocal worst_xtrack
+        if m.get_type() == "MISSION_ITEM_REACHED":
+            reached.append(m.seq)
+            where[m.seq] = vehicle.position_ne_m
+        elif m.get_type() == "MISSION_CURRENT":
+            currents.append(m.seq)
+        elif m.get_type() == "NAV_CONTROLLER_OUTPUT" and vehicle.mode_name == "AUTO":
+            worst_xtrack = max(worst_xtrack, abs(m.xtrack_error))
+
+    gcs.run_for(120.0, on)
+    assert reached == [1, 2, 3, 4]
+    assert currents[0] == 1 and max(currents) == 4 and currents == sorted(currents)
+    assert worst_xtrack < 15.0
+    assert vehicle.mode_name == "HOLD"  # mission done (MIS_DONE_BEHAVE 0)
+    for seq, (wn, we) in enumerate(SQUARE_NE, start=1):
+        n, e = where[seq]
+        assert math.hypot(n - wn, e - we) < 10.0  # reached means there (or past the line through it)
+
+
+def test_auto_without_a_mission_is_refused():
+    vehicle, gcs = make()
+    out = gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 10)
+    assert result(out, M.MAV_CMD_DO_SET_MODE) == M.MAV_RESULT_FAILED
+    assert any("AUTO" in m.text for m in out if m.get_type() == "STATUSTEXT")
+    assert vehicle.mode_name == "MANUAL"
+
+
+def test_rtl_sails_home_and_loiters_there():
+    vehicle, gcs = make(home_heading_cw_deg=90.0)
+    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    gcs.run_for(30.0)  # 150 m east, disarmed-rudder style straight run in MANUAL
+    assert vehicle.position_ne_m[1] > 140.0
+    assert result(gcs.command_long(M.MAV_CMD_NAV_RETURN_TO_LAUNCH), M.MAV_CMD_NAV_RETURN_TO_LAUNCH) == 0
+    assert vehicle.mode_name == "RTL"
+    dists = []
+    for _ in range(90):
+        gcs.run_for(1.0)
+        dists.append(math.hypot(*vehicle.position_ne_m))
+    radius = vehicle.param_values()["LOIT_RADIUS"]
+    assert all(d < radius * 1.6 for d in dists[-30:])  # circling home at about the loiter radius
+
+
+def test_loiter_circles_at_the_loiter_radius():
+    vehicle, gcs = make()
+    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 5)
+    assert vehicle.mode_name == "LOITER"
+    gcs.run_for(30.0)
+    centre = vehicle.navigator.target_ne
+    radii = []
+    for _ in range(60):
+        gcs.run_for(0.5)
+        n, e = vehicle.position_ne_m
+        radii.append(math.hypot(n - centre[0], e - centre[1]))
+    assert max(abs(r - 20.0) for r in radii) < 5.0
+
+
+def test_leaving_auto_pauses_the_mission_and_mission_start_resumes():
+    vehicle, gcs = make()
+    upload(gcs, SQUARE_NE)
+    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 10)
+    gcs.run_for(25.0)  # past waypoint 1
+    gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 4)
+    assert vehicle.navigator.activity == "idle"
+    current = vehicle.navigator.current_seq
+    assert current == 2
+    assert result(gcs.command_long(M.MAV_CMD_MISSION_START), M.MAV_CMD_MISSION_START) == M.MAV_RESULT_ACCEPTED
+    assert vehicle.mode_name == "AUTO" and vehicle.navigator.current_seq == current
+    out = gcs.command_long(M.MAV_CMD_DO_SET_MISSION_CURRENT, 4)
+    assert result(out, M.MAV_CMD_DO_SET_MISSION_CURRENT) == M.MAV_RESULT_ACCEPTED
+    assert vehicle.navigator.current_seq == 4
+    assert result(gcs.command_long(M.MAV_CMD_DO_SET_MISSION_CURRENT, 9), 224) == M.MAV_RESULT_DENIED
+    assert vehicle.navigator.current_seq == 4
+
+
+def test_mission_survives_a_restart_through_mission_state():
+    vehicle, gcs = make()
+    upload(gcs, SQUARE_NE)
+    saved = vehicle.mission_state()
+    import json
+
+    saved = json.loads(json.dumps(saved))  # JSON-able
+    again = Vehicle(VehicleConfig(initial_mission=saved), 0.0)
+    gcs2 = LockstepGcs(again, 0.0)
+    out = gcs2.send(M.MAVLink_mission_request_list_message(1, 1, 0))
+    assert [m.count for m in out if m.get_type() == "MISSION_COUNT"] == [5]
+    gcs2.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    assert result(gcs2.command_long(M.MAV_CMD_DO_SET_MODE, 1, 10), 176) == M.MAV_RESULT_ACCEPTED
+
+
+def test_a_broken_saved_mission_is_reported_not_fatal():
+    vehicle = Vehicle(VehicleConfig(initial_mission={"format": 99}), 0.0)
+    out = vehicle.poll(0.0)
+    assert any("mission" in m.text.lower() for _, m in out if m.get_type() == "STATUSTEXT")
+    assert vehicle.mission.count(0) <= 1
+
+
+def test_gcs_failsafe_with_rtl_action_returns_home():
+    vehicle, gcs = make()
+    gcs.send(M.MAVLink_param_set_message(1, 1, b"FS_GCS_ENABLE", 1, M.MAV_PARAM_TYPE_INT8))
+    gcs.send(M.MAVLink_param_set_message(1, 1, b"FS_ACTION", 1, M.MAV_PARAM_TYPE_INT8))
+    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    gcs.send(M.MAVLink_heartbeat_message(M.MAV_TYPE_GCS, 8, 0, 0, 0, 3))
+    gcs.run_for(6.0)
+    assert vehicle.failsafe and vehicle.mode_name == "RTL"
+
+
+def test_fence_breach_switches_to_rtl():
+    vehicle, gcs = make()
+    # an inclusion square 60 m around home; the boat sails north out of it
+    upload(
+        gcs,
+        [(60, -60), (60, 60), (-60, 60), (-60, -60)],
+        mission_type=1,
+        command=M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+    )
+    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 4)
+    texts = []
+    gcs.run_for(20.0, lambda t, m: texts.append(m.text) if m.get_type() == "STATUSTEXT" else None)
+    assert any("Fence" in t for t in texts)
+    assert vehicle.mode_name == "RTL"
