@@ -235,8 +235,10 @@ def test_a_failing_params_save_is_logged_and_the_boat_keeps_going(tmp_path, gcs,
     params = folder / "boat.parm"
     boat = mavsail_run("--out", gcs.out_url, "--params", str(params))
     gcs.wait_heartbeat()
-    params.unlink()
-    folder.rmdir()  # the directory vanishes under the running boat
+    import shutil
+
+    while folder.exists():  # the directory vanishes under the running boat (which may be writing in it)
+        shutil.rmtree(folder, ignore_errors=True)
     gcs.param_set("HDG_GP", 0.12)
     boat.wait_for_line("could not save")
     value = gcs.param_read("HDG_GP")
