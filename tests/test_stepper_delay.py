@@ -82,9 +82,14 @@ CASES = {
     # the kinks the history junction propagates to t = tau, 2 tau, ... fall inside steps: O(dt^2) there
     "eq18_tau_not_multiple_of_dt": (P52.with_controller(latency_s=0.0537), 0.001, 4, 5e-5),
     "eq19_fig11_without_noise": (
-        YawModel(boat=appendix52_boat(), env=Environment(sail_drag=True),
-                 controller=Controller(gd=0.3, limit_mode="paper", latency_s=0.05)),
-        0.001, 4, 1e-6,
+        YawModel(
+            boat=appendix52_boat(),
+            env=Environment(sail_drag=True),
+            controller=Controller(gd=0.3, limit_mode="paper", latency_s=0.05),
+        ),
+        0.001,
+        4,
+        1e-6,
     ),
     # 0 < tau < dt: lagged values inside the step are first-order extrapolations (documented, O(tau^2))
     "eq18_tau_below_dt": (P52.with_controller(latency_s=0.004), 0.005, 2, 3e-3),
@@ -145,3 +150,48 @@ def test_latency_longer_than_the_kept_history_grows_the_delay_line() -> None:
     stepper.set_model(slow)
     stepper.run(20.0, 1200)
     assert abs(stepper.y1_wfn_deg - ref(6.0)[0]) < 1e-6
+
+
+def test_live_latency_from_zero_matches_ode_then_delay_reference() -> None:
+    """set_model tau 0 -> 0.05 s at t = 1 s: the history kept from the undelayed run feeds Eq. (18)."""
+    ode_model = P52
+    delayed = P52.with_controller(latency_s=0.05)
+    first = solve_ivp(
+        lambda t, y: [
+            y[1],
+            ode_model.rudder_accel_deg_s2 * math.sin(math.radians(0.1 * (180.0 - y[0])))
+            - ode_model.damping_per_s * y[1],
+        ],
+        (0.0, 1.0),
+        [0.0, 0.0],
+        method="DOP853",
+        rtol=1e-11,
+        atol=1e-11,
+        dense_output=True,
+    )
+    pieces = [(0.0, first)]
+
+    def state(t: float) -> tuple[float, float]:
+        for start, sol in reversed(pieces):
+            if t >= start:
+                y = sol.sol(t)
+                return float(y[0]), float(y[1])
+        return 0.0, 0.0
+
+    t_a, y_a = 1.0, first.y[:, -1]
+    accel, damp = delayed.rudder_accel_deg_s2, delayed.damping_per_s
+    while t_a < 2.0 - 1e-12:
+        t_b = t_a + 0.05
+
+        def fun(t: float, y: np.ndarray) -> list[float]:
+            yl, rl = state(t - 0.05)
+            return [rl, accel * math.sin(math.radians(0.1 * (180.0 - yl))) - damp * rl]
+
+        sol = solve_ivp(fun, (t_a, t_b), y_a, method="DOP853", rtol=1e-11, atol=1e-11, dense_output=True)
+        pieces.append((t_a, sol))
+        t_a, y_a = t_b, sol.y[:, -1]
+    stepper = YawStepper(ode_model, 0.001)
+    stepper.run(180.0, 1000)
+    stepper.set_model(delayed)
+    stepper.run(180.0, 1000)
+    assert abs(stepper.y1_wfn_deg - y_a[0]) < 1e-6

@@ -177,11 +177,19 @@ class BatchYawStepper:
             self._ry_pb = y0.copy()
             self._rr_pb = np.zeros(n)
         # constants of the law, in radians of rudder
+        self._has_gd = bool(np.any(self._gd != 0.0))
+        # a parameter equal for every boat is a Python float: one array fewer to stream through each op
+        for name in ("_accel", "_damp", "_gp", "_gd", "_lim"):
+            arr = getattr(self, name)
+            if np.all(arr == arr[0]):
+                setattr(self, name, float(arr[0]))
         self._gp_rad = self._gp * _DEG
         self._lim_rad = self._lim * _DEG
         self._neg_lim_rad = -self._lim_rad
         self._neg_lim = -self._lim
-        self._has_gd = bool(np.any(self._gd != 0.0))
+        # the largest |R_a| (radians) the clamp allows: the sine's polynomial degree needs no scan
+        bound = {"paper": np.max(self._gp_rad * self._lim), "rudder": np.max(self._lim_rad)}.get(c.limit_mode)
+        self._sin_bound = None if bound is None else float(bound)
         self._cache: tuple[np.ndarray, np.ndarray] | None = None
         self._cache_sp: object = None
         # scratch
@@ -271,7 +279,7 @@ class BatchYawStepper:
             if self._mode == "rudder":
                 np.minimum(out, self._lim_rad, out=out)
                 np.maximum(out, self._neg_lim_rad, out=out)
-        _sin_inplace(out, t)
+        _sin_inplace(out, t, self._sin_bound)
         np.multiply(out, self._accel, out=out)
         return out
 
@@ -326,9 +334,10 @@ class BatchYawStepper:
         ga *= weights_a
         gb *= weights_b
         ga += gb
-        lag = np.empty((2, self._n))
-        np.add(ga[:, 0:2], ga[:, 2:4], out=lag.T)
-        return lag[0], lag[1]
+        # column by column: numpy is slow writing a 2-column sum through a transposed output
+        yl = np.add(ga[:, 0], ga[:, 2])
+        rl = np.add(ga[:, 1], ga[:, 3])
+        return yl, rl
 
     # ------------------------------------------------------------------ stepping
     def step(self, setpoint_wfn_deg: float | np.ndarray) -> None:
@@ -455,7 +464,9 @@ class BatchYawStepper:
             blk[:, 3] = fr1
             for row in (s1, s1 + size):
                 self._ring_b[row * n:(row + 1) * n] = blk
-                self._ring_a[row * n:(row + 1) * n, 0:2] = blk[:, 0:2]
+                ring = self._ring_a[row * n:(row + 1) * n]
+                ring[:, 0] = y_new  # column by column: a strided 2-column block copy is much slower
+                ring[:, 1] = r_new
             self._ry_pb = y_new.copy()
             self._rr_pb = r_new.copy()
         self._cache = (next_k1, rl1.copy())
@@ -496,15 +507,17 @@ class BatchYawStepper:
 _SIN_COEFFS = tuple((-1.0) ** j / math.factorial(2 * j + 1) for j in range(12))
 
 
-def _sin_inplace(x: np.ndarray, scratch: np.ndarray) -> None:
+def _sin_inplace(x: np.ndarray, scratch: np.ndarray, bound: float | None = None) -> None:
     """``x = sin(x)`` in place: an odd Taylor polynomial when |x| is small enough, else ``np.sin``.
 
     The degree is the smallest whose remainder bound |x|^(d+2)/(d+2)! is below 5e-16 |sin x| for the
-    largest |x| present, so the result equals ``np.sin`` to a few ulp at a fraction of the cost.
+    largest |x| present (or ``bound``, if the caller knows it), so the result equals ``np.sin`` to a few
+    ulp at a fraction of the cost.
     """
-    hi = float(x.max())
-    lo = float(x.min())
-    xmax = max(hi, -lo)
+    if bound is None:
+        xmax = max(float(x.max()), -float(x.min()))
+    else:
+        xmax = bound  # known from the clamp
     if not xmax <= 0.75:  # also NaN
         np.sin(x, out=x)
         return
