@@ -103,7 +103,7 @@ def test_raw_error_turns_the_long_way_as_the_paper_does() -> None:
 
 
 def test_step_rudder_clamps_and_turns_left() -> None:
-    """Manual rudder: a left rudder turns the boat ccw; a command beyond the stop acts as the stop."""
+    """Eq. (10) with R_a held (manual): left rudder turns ccw; beyond the stop acts as the stop."""
     model = YawModel(boat=table1_boat(), controller=Controller(limit_deg=20.0))
     at_stop = YawStepper(model, 0.005)
     beyond = YawStepper(model, 0.005)
@@ -120,7 +120,7 @@ def test_step_rudder_clamps_and_turns_left() -> None:
 
 
 def test_zero_rudder_at_rest_stays_put() -> None:
-    """Disarmed (rudder 0) at rest: no torque, no drift."""
+    """Eq. (10) with R_a = 0 (disarmed) at rest: no torque, no drift."""
     stepper = YawStepper(final_model(), 0.0025, y1_wfn_deg=42.0)
     for _ in range(1000):
         stepper.step_rudder(0.0)
@@ -128,7 +128,7 @@ def test_zero_rudder_at_rest_stays_put() -> None:
 
 
 def test_set_model_same_model_changes_nothing() -> None:
-    """set_model keeps state and delay history: re-setting the same model mid-run leaves the run identical."""
+    """Eq. (19) live: set_model keeps state and delay history; re-setting the same model changes nothing."""
     model = final_model("paper")
     a = YawStepper(model, 0.0025, rng=np.random.default_rng(7))
     b = YawStepper(model, 0.0025, rng=np.random.default_rng(7))
@@ -197,7 +197,7 @@ def test_bad_parameters_raise_value_error_naming_the_field(factory, field: str) 
 
 
 def test_bad_set_point_raises_and_changes_nothing() -> None:
-    """A NaN set point or rudder is refused and the state is unchanged."""
+    """Eq. (1)'s SP or R_a given as NaN/inf is refused and the state is unchanged."""
     stepper = YawStepper(final_model(), 0.0025, rng=np.random.default_rng(0))
     stepper.run(180.0, 10)
     before = (stepper.t_s, stepper.y1_wfn_deg, stepper.rate_wfn_deg_s, stepper.rudder_left_deg)

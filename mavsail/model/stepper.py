@@ -180,7 +180,7 @@ class YawStepper:
         return int(math.ceil(span_s / self._dt)) + 4
 
     def _history_at(self, j: int) -> tuple[float, float]:
-        """State of the pre-t0 history (or of the kept ring) at step index j <= k."""
+        """State of the pre-t0 history (Eq. (18)) at step index j <= 0."""
         return self._y0_hist + self._r0_hist * (j * self._dt), self._r0_hist
 
     def _grow_history(self, size: int) -> None:
