@@ -195,6 +195,7 @@ class BatchYawStepper:
         # scratch
         names = ("ylh", "rlh", "yl1", "rl1", "yl0", "rl0", "e", "ah", "a1", "tmp", "t4", "y_new", "r_new")
         self._buf = {name: np.empty(n) for name in names}
+        self._nd = {name: np.empty(n) for name in ("e", "tmp", "ys", "rs", "acc_y", "acc_r", "kr")}
         self._t_law = np.empty(n)
         self._t_lag = np.empty(n)
         self._t_err = np.empty(n)
@@ -431,7 +432,8 @@ class BatchYawStepper:
         else:
             # appendix 5.2: f(1) = ylag(2), drag on ylag(2); the stages see lagged values only
             np.multiply(rl1, damp, out=tmp)
-            k4r = np.subtract(a1, tmp, out=np.empty(self._n))
+            # k4 is the left derivative at t + dt: written straight into the delay line's row
+            k4r = np.subtract(a1, tmp, out=self._frl[s1] if common else np.empty(self._n))
             np.multiply(rlh, damp, out=tmp)
             ah -= tmp  # = khr
             np.add(rl0, rl1, out=tmp)
@@ -450,7 +452,16 @@ class BatchYawStepper:
             fyr[base] = fy0
             frr[base] = fr0
             fyl[s1] = fy1
-            frl[s1] = fr1
+            if self._sensor:
+                frl[s1] = fr1
+                self._cache = (next_k1, rl1.copy())
+            else:
+                # k4 already sits in frl[s1]; rows of the delay line stay put for `size` steps, so the
+                # cache holds views of them
+                self._cache = (frl[s1], fyl[s1])
+            self._cache_sp = sp
+            self._k = k + 1
+            return
         else:
             n = self._n
             blk = self._block
@@ -474,6 +485,7 @@ class BatchYawStepper:
         self._k = k + 1
 
     def _step_nodelay(self, sp: float | np.ndarray) -> None:
+        """tau == 0 for every boat: classical RK4, the controller sees each stage state (in place)."""
         dt = self._dt
         k = self._k
         size = self._size
@@ -481,26 +493,38 @@ class BatchYawStepper:
         s1 = (k + 1) % size
         t = k * dt
         damp = self._damp
-        buf = self._buf
+        buf = self._nd
         y = self._ry[base]
         r = self._rr[base]
         hh = 0.5 * dt
-        e = buf["e"]
-        x0 = self._noise_at(t)
-        k1r = self._law_accel(self._error(sp, y, r, e), x0, np.empty(self._n)) - damp * r
-        y2 = y + hh * r
-        r2 = r + hh * k1r
-        xh = self._noise_at(t + hh)
-        k2r = self._law_accel(self._error(sp, y2, r2, e), xh, np.empty(self._n)) - damp * r2
-        y3 = y + hh * r2
-        r3 = r + hh * k2r
-        k3r = self._law_accel(self._error(sp, y3, r3, e), xh, np.empty(self._n)) - damp * r3
-        y4 = y + dt * r3
-        r4 = r + dt * k3r
-        x1 = self._noise_at(t + dt)
-        k4r = self._law_accel(self._error(sp, y4, r4, e), x1, np.empty(self._n)) - damp * r4
-        np.add(y, dt / 6.0 * (r + 2.0 * (r2 + r3) + r4), out=self._ry[s1])
-        np.add(r, dt / 6.0 * (k1r + 2.0 * (k2r + k3r) + k4r), out=self._rr[s1])
+        e, tmp = buf["e"], buf["tmp"]
+        ys, rs = buf["ys"], buf["rs"]
+        acc_y, acc_r = buf["acc_y"], buf["acc_r"]
+        kr = buf["kr"]
+        # stage 1 at (y, r)
+        self._law_accel(self._error(sp, y, r, e), self._noise_at(t), kr)
+        np.multiply(r, damp, out=tmp)
+        kr -= tmp
+        np.copyto(acc_y, r)
+        np.copyto(acc_r, kr)
+        for i, (h, weight, t_stage) in enumerate(((hh, 2.0, t + hh), (hh, 2.0, t + hh), (dt, 1.0, t + dt))):
+            # stage state from the previous stage's slopes: y + h * k_y (k_y = the previous stage's rate)
+            prev_rate = r if i == 0 else rs
+            np.multiply(prev_rate, h, out=tmp)
+            np.add(y, tmp, out=ys)
+            np.multiply(kr, h, out=tmp)
+            np.add(r, tmp, out=rs)
+            self._law_accel(self._error(sp, ys, rs, e), self._noise_at(t_stage), kr)
+            np.multiply(rs, damp, out=tmp)
+            kr -= tmp
+            np.multiply(rs, weight, out=tmp)
+            acc_y += tmp
+            np.multiply(kr, weight, out=tmp)
+            acc_r += tmp
+        acc_y *= dt / 6.0
+        acc_r *= dt / 6.0
+        np.add(y, acc_y, out=self._ry[s1])
+        np.add(r, acc_r, out=self._rr[s1])
         self._k = k + 1
 
 
