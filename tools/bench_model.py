@@ -142,6 +142,14 @@ def bench_batch(n_boats: int, n_steps: int, repeats: int, n_ivp: int) -> dict[st
     out["solve_ivp_ode_rtol1e-3_s"] = _solve_ivp_ode_s(pd, t_end_s, 1e-3, n_ivp)
     out["solve_ivp_ode_rtol1e-10_s"] = _solve_ivp_ode_s(pd, t_end_s, 1e-10, n_ivp)
     out["solve_ivp_dde_rtol1e-6_s"] = _solve_ivp_dde_s(delayed.with_controller(gd=0.3), t_end_s, 1e-6)
+    # accuracy of each at t_end against DOP853 at rtol 1e-13, so the ratios compare like with like
+    ref = solve_ivp(ode_rhs(pd, 180.0), (0.0, t_end_s), [0.0, 0.0], method="DOP853", rtol=1e-13, atol=1e-13)
+    stepper = YawStepper(pd, DT_S)
+    stepper.run(180.0, n_steps)
+    out["rk4_dt2.5ms_error_deg"] = abs(stepper.y1_wfn_deg - ref.y[0, -1])
+    for rtol in (1e-3, 1e-10):
+        sol = solve_ivp(ode_rhs(pd, 180.0), (0.0, t_end_s), [0.0, 0.0], rtol=rtol, atol=rtol)
+        out[f"solve_ivp_rtol{rtol:.0e}_error_deg"] = abs(sol.y[0, -1] - ref.y[0, -1])
     per0, per_delay = out["gd_sweep_tau0_per_scenario_s"], out["gd_sweep_tau0.05_per_scenario_s"]
     out["speedup_vs_ivp_ode_rtol1e-3"] = out["solve_ivp_ode_rtol1e-3_s"] / per0
     out["speedup_vs_ivp_ode_rtol1e-10"] = out["solve_ivp_ode_rtol1e-10_s"] / per0
@@ -187,10 +195,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"   {label:44s} {batch[key]:6.1f} M boat-steps/s  {batch[key] / 20.0:5.2f}x target")
     print(f"   per scenario: batch {batch['gd_sweep_tau0_per_scenario_s'] * 1e6:.1f} us (no delay), "
           f"{batch['gd_sweep_tau0.05_per_scenario_s'] * 1e6:.1f} us (tau 0.05)")
+    print(f"   accuracy at t_end (vs DOP853 rtol 1e-13): batch RK4 {batch['rk4_dt2.5ms_error_deg']:.1e} deg, "
+          f"solve_ivp rtol 1e-3 {batch['solve_ivp_rtol1e-03_error_deg']:.1e} deg, "
+          f"rtol 1e-10 {batch['solve_ivp_rtol1e-10_error_deg']:.1e} deg")
     print(f"   solve_ivp RK45 rtol 1e-3  (ODE):  {batch['solve_ivp_ode_rtol1e-3_s'] * 1e3:8.2f} ms  "
-          f"-> batch {batch['speedup_vs_ivp_ode_rtol1e-3']:8.0f}x faster")
+          f"-> batch {batch['speedup_vs_ivp_ode_rtol1e-3']:8.0f}x faster, and solve_ivp "
+          f"{batch['solve_ivp_rtol1e-03_error_deg'] / max(batch['rk4_dt2.5ms_error_deg'], 1e-300):.0e}x less accurate")
     print(f"   solve_ivp RK45 rtol 1e-10 (ODE):  {batch['solve_ivp_ode_rtol1e-10_s'] * 1e3:8.2f} ms  "
-          f"-> batch {batch['speedup_vs_ivp_ode_rtol1e-10']:8.0f}x faster")
+          f"-> batch {batch['speedup_vs_ivp_ode_rtol1e-10']:8.0f}x faster, error ratio "
+          f"{batch['solve_ivp_rtol1e-10_error_deg'] / max(batch['rk4_dt2.5ms_error_deg'], 1e-300):.1f}")
     print(f"   solve_ivp method of steps (DDE):  {batch['solve_ivp_dde_rtol1e-6_s'] * 1e3:8.2f} ms  "
           f"-> batch {batch['speedup_vs_ivp_dde_rtol1e-6']:8.0f}x faster")
     crit = bench_critical()
