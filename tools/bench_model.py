@@ -198,12 +198,13 @@ def main(argv: list[str] | None = None) -> int:
     print(f"   accuracy at t_end (vs DOP853 rtol 1e-13): batch RK4 {batch['rk4_dt2.5ms_error_deg']:.1e} deg, "
           f"solve_ivp rtol 1e-3 {batch['solve_ivp_rtol1e-03_error_deg']:.1e} deg, "
           f"rtol 1e-10 {batch['solve_ivp_rtol1e-10_error_deg']:.1e} deg")
+    rk4_err = max(batch["rk4_dt2.5ms_error_deg"], 1e-300)
     print(f"   solve_ivp RK45 rtol 1e-3  (ODE):  {batch['solve_ivp_ode_rtol1e-3_s'] * 1e3:8.2f} ms  "
           f"-> batch {batch['speedup_vs_ivp_ode_rtol1e-3']:8.0f}x faster, and solve_ivp "
-          f"{batch['solve_ivp_rtol1e-03_error_deg'] / max(batch['rk4_dt2.5ms_error_deg'], 1e-300):.0e}x less accurate")
+          f"{batch['solve_ivp_rtol1e-03_error_deg'] / rk4_err:.0e}x less accurate")
     print(f"   solve_ivp RK45 rtol 1e-10 (ODE):  {batch['solve_ivp_ode_rtol1e-10_s'] * 1e3:8.2f} ms  "
           f"-> batch {batch['speedup_vs_ivp_ode_rtol1e-10']:8.0f}x faster, error ratio "
-          f"{batch['solve_ivp_rtol1e-10_error_deg'] / max(batch['rk4_dt2.5ms_error_deg'], 1e-300):.1f}")
+          f"{batch['solve_ivp_rtol1e-10_error_deg'] / rk4_err:.1f}")
     print(f"   solve_ivp method of steps (DDE):  {batch['solve_ivp_dde_rtol1e-6_s'] * 1e3:8.2f} ms  "
           f"-> batch {batch['speedup_vs_ivp_dde_rtol1e-6']:8.0f}x faster")
     crit = bench_critical()
