@@ -153,3 +153,12 @@ def test_missing_file_is_a_clear_error(tmp_path: Path) -> None:
     """An unreadable file names itself."""
     with pytest.raises(ScenarioError, match="nope.toml: cannot read"):
         load_scenario(tmp_path / "nope.toml")
+
+
+def test_latency_sweep_below_the_step_is_refused(tmp_path: Path) -> None:
+    """A latency sweep the batch cannot step (0 < tau < dt, or 0 mixed with tau > 0) is refused up front."""
+    for values in ("[0.0005, 0.05]", "[0.0, 0.05]"):
+        f = tmp_path / "lat.toml"
+        f.write_text(GOOD + f'dt_s = 0.001\n[sweep]\nfield = "controller.latency_s"\nvalues = {values}\n')
+        with pytest.raises(ScenarioError, match="sweep.values"):
+            load_scenario(f)

@@ -248,11 +248,14 @@ def parse_scenario(
     if not curves:
         curves.append(Curve("y1", base, "y_1 (Angle of boat WFN)"))
     if sweep is not None:
-        lat = [sweep_val for sweep_val in sweep.values] if sweep.field == "controller.latency_s" else []
-        for tau in lat or [base.controller.latency_s]:
-            if 0.0 < tau < dt_s:
-                raise _err(source, "sweep" if lat else "controller.latency_s",
-                           f"latency {tau} below dt_s = {dt_s} cannot be swept in a batch")
+        # the batch needs every latency to be 0 (all of them) or at least one step
+        swept = sweep.field == "controller.latency_s"
+        latencies = list(sweep.values) if swept else [base.controller.latency_s]
+        field = "sweep.values" if swept else "controller.latency_s"
+        if any(0.0 < tau < dt_s for tau in latencies):
+            raise _err(source, field, f"a batch needs latencies of 0 or >= dt_s = {dt_s}")
+        if swept and 0.0 in latencies and any(tau > 0.0 for tau in latencies):
+            raise _err(source, field, "a batch cannot mix latency 0 with nonzero latencies")
     return Scenario(
         name=values.get("name", default_name),
         title=values.get("title", values.get("name", default_name)),
