@@ -23,6 +23,7 @@ import numpy as np
 
 from mavsail.model import (
     Controller,
+    Environment,
     YawModel,
     appendix52_boat,
     critical_delay,
@@ -184,6 +185,18 @@ def main(argv: list[str] | None = None) -> int:
         r = simulate(m, 180.0, 10.0, dt_s=0.001, record_every=10)
         eq12[f"gd_{gd}"] = {"y1_at_10s_deg": round(float(r.y1_wfn_deg[-1]), 2),
                             "settled": step_metrics(r).settled}
+    # ---- "after several tests we found the most suitable G_d to be 0.3": sweep it (one batch, Figures 5/6)
+    gd_run = run_scenario(load_scenario(SIM_DIR / "sweep_gd.toml"))
+    settle = gd_run.metrics.settling_time_s
+    best = int(np.nanargmin(settle))
+    no_overshoot = gd_run.values[gd_run.metrics.overshoot_deg < 0.5]
+    gd_sweep = {"fastest_settling_gd": round(float(gd_run.values[best]), 4),
+                "fastest_settling_time_s": round(float(settle[best]), 3),
+                "smallest_gd_overshoot_below_0.5_deg": round(float(no_overshoot.min()), 4)
+                if no_overshoot.size else None,
+                "settling_time_at_gd_0.3_s": round(float(np.interp(0.3, gd_run.values, settle)), 3)}
+    final_crit = critical_delay(YawModel(boat=appendix52_boat(), env=Environment(sail_drag=True),
+                                         controller=Controller(gp=0.1, gd=0.3, limit_mode="paper")))
     bar(len(names) + 2, total)
 
     # ---- settling-time ratios behind "less than a third of the time" (figure 6), for several bands
@@ -223,6 +236,8 @@ def main(argv: list[str] | None = None) -> int:
                                 "appendix 5.2 (dy1/dt and the drag on the lagged rate); linearised about SP"),
         "critical_delay_search_time_s": round(crit_search_s, 3),
         "critical_delay_all": crit,
+        "critical_delay_final_model_s": round(final_crit.latency_s, 6),
+        "gd_sweep": gd_sweep,
         "fig10_late_swing_peak_to_peak_deg": swings,
         "fig10_tau_0.143_swing_over_120s_deg": long_runs,
         "eq12_literal_reading": eq12,
@@ -394,6 +409,15 @@ def _summary_md(s: dict) -> str:
         f"only {s['eq12_literal_reading']['gd_1.0']['y1_at_10s_deg']:.0f} deg in 10 s, with G_d = 0.3 "
         f"{s['eq12_literal_reading']['gd_0.3']['y1_at_10s_deg']:.0f} deg; figures 5 and 6 as described need "
         "the code's form, G_p (SP - y1 - G_d y1').",
+        f"- G_d swept from 0 to 1.5 (`sim/sweep_gd.toml`, 301 boats in one batch): the fastest settling "
+        f"(2% band) is at G_d = {s['gd_sweep']['fastest_settling_gd']:.3f} "
+        f"({s['gd_sweep']['fastest_settling_time_s']:.2f} s); the overshoot falls below 0.5 deg from G_d = "
+        f"{s['gd_sweep']['smallest_gd_overshoot_below_0.5_deg']}; at the paper's 0.3 it settles in "
+        f"{s['gd_sweep']['settling_time_at_gd_0.3_s']:.2f} s: the paper's 0.3 "
+        f"{'is' if abs(s['gd_sweep']['fastest_settling_gd'] - 0.3) < 0.02 else 'is not'} "
+        "the fastest-settling gain.",
+        f"- The final model's loop (G_d = 0.3, sail drag; linearised, the clamp inactive near SP) tolerates "
+        f"latency up to {s['critical_delay_final_model_s']:.3f} s; the coded 0.05 s is well inside.",
         "- The appendix 5.2 code rebuilds its noise table `Var` from fresh draws at every call of `dde`, so "
         "as run its noise is white per solver evaluation rather than held 0.2 s; the reproduction holds each "
         "draw 0.2 s (the evident intent, `round(5 t)`).",
