@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import select
 import socket
+import time
 
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
@@ -196,30 +197,31 @@ def test_a_busy_port_is_a_link_error(listener):
 def test_tcpin_slow_client_loses_whole_packets_never_the_framing():
     link = open_link("tcpin:127.0.0.1:0", 0)
     client = socket.create_connection(("127.0.0.1", link.local_port), timeout=2.0)
-    client.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
     try:
         _read_all(link)
+        for server_side in link.sockets()[1:]:
+            server_side.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, 4096)
         text = mavlink2.MAVLink_statustext_message(6, b"x" * 50)
-        for _ in range(100_000):  # 6 MB: far more than the socket buffers and the backlog hold
+        for _ in range(10_000):  # 630 kB to a client that reads nothing yet: more than buffers and backlog
             link.send(text)
         assert link.counters.tx_errors > 0  # some were dropped; none blocked the sender
         parser = _gcs_codec()
-        client.settimeout(0.3)
+        client.settimeout(0.02)
         got = []
-        while True:
+        quiet_since = time.monotonic()
+        while time.monotonic() - quiet_since < 0.5:
+            link.flush()  # the loop does this every iteration: the backlog follows as the client drains
             try:
                 data = client.recv(65536)
             except TimeoutError:
-                break
-            if not data:
-                break
+                continue
             got.extend(parser.parse_buffer(data) or [])
-            link.send(_heartbeat())  # each send also pushes the backlog as the client drains
+            quiet_since = time.monotonic()
     finally:
         client.close()
         link.close()
-    types = {m.get_type() for m in got}
-    assert len(got) > 100 and types <= {"STATUSTEXT", "HEARTBEAT"}, types  # no BAD_DATA: framing intact
+    assert {m.get_type() for m in got} == {"STATUSTEXT"}  # no BAD_DATA: the framing is intact
+    assert len(got) == link.counters.tx_messages - link.counters.tx_errors  # every packet not dropped arrived
 
 
 def test_signing_signs_output_and_drops_unsigned_input_except_radio_status(listener):

@@ -221,6 +221,9 @@ class Link:
             self._write(datagram)
         return data
 
+    def flush(self) -> None:
+        """Push anything queued for a slow client (TCP); nothing to do for UDP."""
+
     def set_src_system(self, sysid: int) -> None:
         """Use ``sysid`` as the source system of messages packed from now on."""
         self._codec.srcSystem = sysid
@@ -419,6 +422,11 @@ class TcpInLink(Link):
         sock.close()
         logger.info("link %d (%s): a ground station disconnected", self.number, self.address.url)
 
+    def flush(self) -> None:
+        for client in list(self._clients):
+            if self._backlog[client]:
+                self._push(client)
+
     def _write(self, datagram: bytes) -> None:
         if not self._clients:
             self.counters.tx_no_peer += 1
@@ -429,15 +437,19 @@ class TcpInLink(Link):
                 self.counters.tx_errors += 1  # a slow client loses telemetry rather than stalling the boat
                 continue
             backlog += datagram
-            try:
-                sent = client.send(backlog)
-            except (BlockingIOError, InterruptedError):
-                sent = 0
-            except OSError:
-                self._drop_client(client)
-                continue
-            del backlog[:sent]
-            self.counters.tx_bytes += sent
+            self._push(client)
+
+    def _push(self, client: socket.socket) -> None:
+        backlog = self._backlog[client]
+        try:
+            sent = client.send(backlog)
+        except (BlockingIOError, InterruptedError):
+            sent = 0
+        except OSError:
+            self._drop_client(client)
+            return
+        del backlog[:sent]
+        self.counters.tx_bytes += sent
 
     def close(self) -> None:
         for client in list(self._clients):

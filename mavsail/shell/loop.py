@@ -269,6 +269,8 @@ class LiveLoop:
                 self.stats.messages_out += boat.send(replies, now_s)
         for boat in self.boats:
             self.stats.messages_out += boat.send(boat.vehicle.poll(now_s), now_s)
+            for link in boat.links:
+                link.flush()
         self._housekeeping()
 
     def _housekeeping(self) -> None:
