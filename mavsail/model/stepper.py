@@ -560,9 +560,10 @@ class YawStepper:
         The error is the paper's raw ``SP - y1`` (no wrapping): to turn the short way, unwrap the set
         point first with ``mavsail.angles.nearest_equivalent_deg(sp, stepper.y1_wfn_deg)``.
         """
-        if setpoint_wfn_deg - setpoint_wfn_deg != 0.0:  # NaN or inf, without a call on the hot path
+        sp = float(setpoint_wfn_deg)  # a numpy scalar would make every later operation 5x slower
+        if sp - sp != 0.0:  # NaN or inf, without a function call on the hot path
             raise ParameterError(f"setpoint_wfn_deg must be finite, got {setpoint_wfn_deg!r}")
-        self._impl(setpoint_wfn_deg, None)
+        self._impl(sp, None)
 
     def step_rudder(self, rudder_left_deg: float) -> None:
         """Advance one ``dt_s`` with the rudder held at ``rudder_left_deg`` (manual; 0 when disarmed).
