@@ -287,3 +287,32 @@ def test_unusable_scenarios_exit_2_with_one_line(spec, why):
     result = run_cli("--scenario", str(SIM / spec), "--out", "udpin:127.0.0.1:0")
     assert result.returncode == 2
     assert result.stderr.strip().count("\n") == 0 and why in result.stderr, result.stderr
+
+
+def test_a_failed_start_leaves_the_tlog_and_params_file_alone(tmp_path):
+    taken = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    taken.bind(("127.0.0.1", 0))
+    old_log = tmp_path / "run.tlog"
+    old_log.write_bytes(b"yesterday's log")
+    params = tmp_path / "boat.parm"
+    params.write_text("# my tuning\nHDG_GP 0.2\n")
+    try:
+        result = run_cli("--tlog", str(old_log), "--params", str(params),
+                         "--out", f"udpin:127.0.0.1:{taken.getsockname()[1]}")
+    finally:
+        taken.close()
+    assert result.returncode == 2
+    assert old_log.read_bytes() == b"yesterday's log"
+    assert params.read_text() == "# my tuning\nHDG_GP 0.2\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["boat.parm", "run.tlog"]
+
+
+def test_an_existing_params_file_is_not_rewritten_until_a_parameter_changes(tmp_path, gcs, mavsail_run):
+    params = tmp_path / "boat.parm"
+    params.write_text("# my tuning\nHDG_GP 0.2\n")
+    boat = mavsail_run("--out", gcs.out_url, "--params", str(params))
+    gcs.wait_heartbeat()
+    assert gcs.param_read("HDG_GP").param_value == pytest.approx(0.2)
+    assert params.read_text() == "# my tuning\nHDG_GP 0.2\n"  # comments survive a run with no change
+    assert boat.stop() == 0
+    assert params.read_text() == "# my tuning\nHDG_GP 0.2\n"

@@ -136,3 +136,12 @@ def test_mavproxy_param_load_reads_our_file(tmp_path, capsys):
     assert {k: pytest.approx(v) for k, v in theirs.items()} == values
     theirs.save(str(tmp_path / "saved.parm"))  # and what MAVProxy saves, we read
     assert load_params_file(tmp_path / "saved.parm").values == pytest.approx(values)
+
+
+def test_discarded_tlog_leaves_an_older_log_untouched(tmp_path):
+    path = tmp_path / "run.tlog"
+    path.write_bytes(b"old log")
+    tlog = TlogWriter(path, epoch_unix_s=0.0)
+    tlog.write(b"\xfd" * 20, 0.0)
+    tlog.discard()
+    assert path.read_bytes() == b"old log" and os.listdir(tmp_path) == ["run.tlog"]

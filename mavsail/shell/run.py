@@ -285,7 +285,8 @@ def build_boat(args: argparse.Namespace) -> tuple[Boat, list[str]]:
             except (OSError, ValueError) as exc:
                 raise UsageError(f"--tlog {str(args.tlog)!r}: {exc}") from None
         vehicle = Vehicle(config, 0.0)
-        if args.params is not None:
+        if args.params is not None and not args.params.exists():
+            # created at once with the boat's values; an existing file is only rewritten on a change
             try:
                 save_params_file(args.params, vehicle.param_values())
             except (OSError, ParamsFileError) as exc:
@@ -298,7 +299,7 @@ def build_boat(args: argparse.Namespace) -> tuple[Boat, list[str]]:
         for link in links:
             link.close()
         if tlog is not None:
-            tlog.close()
+            tlog.discard()  # a start that failed leaves no log (and an older one untouched)
         raise
 
     boat = Boat(vehicle=vehicle, links=links, tlog=tlog, params_path=args.params, mission_path=mission_path,

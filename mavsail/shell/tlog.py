@@ -71,6 +71,15 @@ class TlogWriter:
         os.replace(self._part, self.path)
         logger.info("tlog: %d packets written to %s", self.packets, self.path)
 
+    def discard(self) -> None:
+        """Close and delete the partial log without publishing it (a failed start). Safe to call twice."""
+        if not self._file.closed:
+            self._file.close()
+        try:
+            os.unlink(self._part)
+        except FileNotFoundError:
+            pass
+
     def __enter__(self) -> TlogWriter:
         return self
 
