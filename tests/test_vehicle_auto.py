@@ -189,3 +189,16 @@ def test_fence_breach_switches_to_rtl():
     gcs.run_for(20.0, lambda t, m: texts.append(m.text) if m.get_type() == "STATUSTEXT" else None)
     assert any("Fence" in t for t in texts)
     assert vehicle.mode_name == "RTL"
+
+
+def test_set_current_right_after_an_upload_while_disarmed():
+    vehicle, gcs = make()
+    upload(gcs, SQUARE_NE)
+    out = gcs.send(M.MAVLink_mission_set_current_message(1, 1, 3))  # before any guidance tick saw the list
+    assert [m.seq for m in out if m.get_type() == "MISSION_CURRENT"] == [3]
+    assert not [m for m in out if m.get_type() == "STATUSTEXT"]
+    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 10)
+    reached = []
+    gcs.run_for(60.0, lambda t, m: reached.append(m.seq) if m.get_type() == "MISSION_ITEM_REACHED" else None)
+    assert reached[:2] == [3, 4]

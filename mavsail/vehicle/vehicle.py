@@ -557,6 +557,7 @@ class Vehicle:
     def _mission_set_current(self, seq: int) -> bool:
         if self.navigator is None:
             return False
+        self.navigator.sync(self.mission)  # a list uploaded since the last tick
         return bool(self.navigator.set_current(seq, self.state.t_s, self._pose()))
 
     def _mission_current(self) -> Any:
