@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import socket
+import threading
 import time
 from pathlib import Path
 
@@ -47,7 +48,14 @@ def test_mavsdk_mission_raw_round_trip(gcs, mavsail_run) -> None:
         assert (got[0].x, got[0].y) == (507_850_000, -12_850_000)
 
         gcs.wait_heartbeat()
-        mission.set_current_mission_item(3)
+        # MAVSDK waits for MISSION_CURRENT(3) without a timeout of its own: run it where a hang cannot stop us
+        done: list[object] = []
+        worker = threading.Thread(
+            target=lambda: done.append(mission.set_current_mission_item(3)), daemon=True
+        )
+        worker.start()
+        worker.join(10.0)
+        assert done, "MAVSDK set_current_mission_item(3) never saw MISSION_CURRENT 3"
         current = gcs.recv("MISSION_CURRENT", 5.0, lambda m: m.seq == 3)
         assert current is not None
 

@@ -133,6 +133,19 @@ def test_square_fence_and_rally_upload_and_download_over_udp(gcs, mavsail_run) -
     assert boat.stop() == 0
 
 
+def test_set_current_while_disarmed_is_answered_with_mission_current(gcs, mavsail_run) -> None:
+    boat = mavsail_run("--out", gcs.out_url, "--home", "50.7850,-1.2850,0,0")
+    gcs.wait_heartbeat()
+    assert upload(gcs, load_items("square.waypoints", 0), 0) == M.MAV_MISSION_ACCEPTED
+    gcs.mav.mission_set_current_send(gcs.target_system, 1, 3)
+    reply = gcs.recv(
+        ["MISSION_CURRENT", "STATUSTEXT"], 5.0, lambda m: m.get_type() == "STATUSTEXT" or m.seq == 3
+    )
+    assert reply is not None and reply.get_type() == "MISSION_CURRENT", getattr(reply, "text", reply)
+    assert download(gcs, 0)[3].current == 1
+    assert boat.stop() == 0
+
+
 def test_hundred_waypoints_up_and_down(gcs, mavsail_run) -> None:
     boat = mavsail_run("--out", gcs.out_url)
     gcs.wait_heartbeat()
