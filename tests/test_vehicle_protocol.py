@@ -261,6 +261,13 @@ def test_request_message_autopilot_version_and_capabilities():
         assert versions[0].flight_sw_version >> 24 == 4
 
 
+def test_protocol_version_is_unsupported_at_once_as_ardupilot():
+    # PROTOCOL_VERSION (300) is not in ArduPilot's dialect: an immediate UNSUPPORTED, no stall
+    vehicle, gcs = make()
+    out = gcs.command_long(M.MAV_CMD_REQUEST_MESSAGE, 300)
+    assert only_ack(out, 512) == M.MAV_RESULT_UNSUPPORTED and len(out) == 1
+
+
 def test_request_message_home_position_matches_home():
     vehicle, gcs = make(home_lat_deg=50.8, home_lon_deg=-1.3)
     out = gcs.command_long(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_HOME_POSITION)
