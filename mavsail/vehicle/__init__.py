@@ -4,7 +4,7 @@
 """
 
 from mavsail.vehicle.config import VehicleConfig
-from mavsail.vehicle.params import PARAMS, ParamError, ParamSpec, markdown_table
+from mavsail.vehicle.params import PARAMS, ParamSpec, markdown_table
 from mavsail.vehicle.vehicle import Outgoing, Vehicle
 
-__all__ = ["Outgoing", "PARAMS", "ParamError", "ParamSpec", "Vehicle", "VehicleConfig", "markdown_table"]
+__all__ = ["Outgoing", "PARAMS", "ParamSpec", "Vehicle", "VehicleConfig", "markdown_table"]

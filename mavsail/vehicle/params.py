@@ -12,6 +12,7 @@ Values travel as MAVLink REAL32 or integer types with C-cast encoding (the float
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -35,10 +36,6 @@ _INTEGER_TYPES = frozenset(
 )
 
 MAX_NAME_CHARS = 16
-
-
-class ParamError(ValueError):
-    """A parameter value or name that the vehicle refuses."""
 
 
 @dataclass(frozen=True)
@@ -449,6 +446,22 @@ PARAMS: tuple[ParamSpec, ...] = tuple(
 PARAM_INDEX: Mapping[str, int] = {spec.name: i for i, spec in enumerate(PARAMS)}
 PARAM_SPECS: Mapping[str, ParamSpec] = {spec.name: spec for spec in PARAMS}
 MODEL_PARAMS: tuple[ParamSpec, ...] = tuple(spec for spec in PARAMS if spec.model_path is not None)
+
+
+def tidy_real32(value: float) -> float:
+    """The shortest decimal that is the same float32 as ``value`` (0.2000000029802322 -> 0.2).
+
+    PARAM_SET carries REAL32: a ground station's 0.2 arrives as the float32 nearest 0.2. Storing the short
+    decimal keeps the params file readable and still encodes to the very same float32 on the wire.
+    """
+    if not math.isfinite(value):
+        return value
+    want = struct.pack("<f", value)
+    for digits in range(6, 10):
+        short = float(f"{value:.{digits}g}")
+        if struct.pack("<f", short) == want:
+            return short
+    return value
 
 
 def model_with(model: Any, spec: ParamSpec, value: float) -> Any:

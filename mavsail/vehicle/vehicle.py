@@ -700,6 +700,8 @@ class Vehicle:
             )
             return
         value = msg.param_value
+        if params_mod.PARAM_SPECS[name].param_type == params_mod.REAL32:
+            value = params_mod.tidy_real32(value)
         reason = self.set_param(name, value, now_s)
         index = params_mod.PARAM_INDEX[name]
         spec = params_mod.PARAMS[index]
