@@ -77,8 +77,16 @@ def upload(gcs, items: list, mission_type: int, timeout_s: float = 10.0) -> int:
 
 def download(gcs, mission_type: int, timeout_s: float = 10.0) -> list:
     """Download like a ground station: MISSION_REQUEST_LIST, then each item, then MISSION_ACK."""
-    gcs.mav.mission_request_list_send(gcs.target_system, 1, mission_type)
-    count = gcs.recv("MISSION_COUNT", 3.0, lambda m: m.mission_type == mission_type)
+    # telemetry that queued up while the test looked elsewhere can overflow the socket and drop a reply:
+    # drain it, and ask again as ground stations do
+    while gcs.conn.recv_match(blocking=False) is not None:
+        pass
+    count = None
+    for _ in range(3):
+        gcs.mav.mission_request_list_send(gcs.target_system, 1, mission_type)
+        count = gcs.recv("MISSION_COUNT", 2.0, lambda m: m.mission_type == mission_type)
+        if count is not None:
+            break
     assert count is not None, "no MISSION_COUNT"
     items = []
     deadline = time.monotonic() + timeout_s
@@ -186,7 +194,7 @@ def _free_udp_port() -> int:
 
 
 @pytest.mark.client
-def test_mavproxy_wp_load_and_wp_list(tmp_path, gcs, mavsail_run) -> None:
+def test_mavproxy_wp_load_wp_list_and_auto(tmp_path, gcs, mavsail_run) -> None:
     port = _free_udp_port()
     proc = subprocess.Popen(
         [
@@ -223,7 +231,14 @@ def test_mavproxy_wp_load_and_wp_list(tmp_path, gcs, mavsail_run) -> None:
 
     try:
         boat = mavsail_run(
-            "--out", f"udpout:127.0.0.1:{port}", "--out", gcs.out_url, "--home", "50.7850,-1.2850,0,0"
+            "--out",
+            f"udpout:127.0.0.1:{port}",
+            "--out",
+            gcs.out_url,
+            "--home",
+            "50.7850,-1.2850,0,0",
+            "--speedup",
+            "20",
         )
         gcs.wait_heartbeat()
         wait_for(r"online system 1", 15)
@@ -235,6 +250,18 @@ def test_mavproxy_wp_load_and_wp_list(tmp_path, gcs, mavsail_run) -> None:
         wait_for(r"Saved 5 waypoints", 10)
         # what MAVProxy uploaded is what the boat holds (checked from a second ground station)
         same_places(load_items("square.waypoints", 0), download(gcs, 0), skip_home=True)
+        # and MAVProxy sails it: the acceptance of issue 4, typed as a person would
+        type_line("mode AUTO")
+        assert gcs.recv("HEARTBEAT", 5, lambda h: h.custom_mode == 10) is not None, "\n".join(lines)
+        type_line("arm throttle")
+        reached: list[int] = []
+        deadline = time.monotonic() + 600.0 / 20 + 20.0
+        while reached != [1, 2, 3, 4] and time.monotonic() < deadline:
+            msg = gcs.recv("MISSION_ITEM_REACHED", 2.0)
+            if msg is not None and (not reached or reached[-1] != msg.seq):
+                reached.append(msg.seq)
+        assert reached == [1, 2, 3, 4]
+        wait_for(r"Reached waypoint #4", 10)  # MAVProxy shows the boat's STATUSTEXT
         assert boat.stop() == 0
     finally:
         if proc.poll() is None:
