@@ -287,11 +287,6 @@ class GuidedMode(Mode):
         self._position_ne_m = (north_m, east_m)
         self._last_update_s = now_s
 
-    def renew_stream(self, now_s: float) -> None:
-        """Keep a streamed target alive for another GUID_TIMEOUT."""
-        if self._streamed_until_s != math.inf:
-            self._streamed_until_s = now_s + self.timeout_s
-
     # --- guidance ------------------------------------------------------------------------------------------
     def setpoint_wfn_deg(self, now_s: float) -> float | None:
         dt = now_s - self._last_update_s

@@ -3,14 +3,30 @@
 :class:`Vehicle` is an ArduPilot Rover boat as ground stations see it (MAVLINK.md): HEARTBEAT identity,
 modes (:mod:`mavsail.vehicle.modes`), arming, the parameter protocol (:mod:`mavsail.vehicle.params`),
 commands with exactly one COMMAND_ACK each, telemetry streams in simulated time
-(:mod:`mavsail.vehicle.streams`), GUIDED heading targets and the GCS failsafe.
+(:mod:`mavsail.vehicle.streams`), GUIDED heading targets and the GCS failsafe; missions and the AUTO, RTL
+and LOITER modes come from :mod:`mavsail.vehicle.mission` and :mod:`mavsail.vehicle.navigator`.
 It never touches a socket or a clock: the shell calls
 :meth:`Vehicle.receive` for each decoded message, :meth:`Vehicle.poll` at :meth:`Vehicle.next_deadline`, and
 sends the returned ``(link, message)`` pairs (``link`` None = every link).
 
-Physics: one :class:`mavsail.model.YawStepper` at ``physics_dt_s``, stepped lazily up to each call's time;
-the mode's heading set point is refreshed at 50 Hz (:data:`GUIDANCE_PERIOD_S`), the position integrated each
-step on the tangent plane around home from the speed and the compass heading.
+Physics: one :class:`mavsail.model.YawStepper` (the paper's eq. (19) as coded in appendix 5.2, by default)
+at ``physics_dt_s``, stepped lazily up to each call's time; the mode's heading set point is refreshed at
+50 Hz (:data:`GUIDANCE_PERIOD_S`) and fed to the paper's PD rudder law (eq. (12)); the position moves on the
+tangent plane around home from the speed ``V_rel`` and the compass heading.
+
+Behaviour where MAVLINK.md is silent (as ArduPilot Rover, unless said):
+
+- boots disarmed in MANUAL (``INITIAL_MODE``); disarmed, the rudder sits at trim and the boat sails straight
+  on at its speed (a sailing boat cannot stop); arming in HOLD/GUIDED holds the heading it then has;
+- pre-arm checks (``ARMING_CHECK``): refused (FAILED, "PreArm: ...") while the GCS failsafe is active or in a
+  mode that cannot arm; ``param2 = 2989`` skips them; disarming is always allowed (21196 accepted too);
+- the GCS failsafe counts heartbeats of any MAV_TYPE_GCS sender, acts only when armed and after a GCS was
+  seen (``FS_GCS_ENABLE``, ``FS_GCS_TIMEOUT``, ``FS_ACTION``), and clears when a heartbeat comes back;
+- stream intervals are per boat, not per link (SET_MESSAGE_INTERVAL from one GCS changes every link's rate);
+- ``SYSID_THISMAV`` applies at once (Rover needs a reboot); PARAM_SET echoes go to every link, refusals
+  (old value + STATUSTEXT) to the sender;
+- CONDITION_YAW is accepted in GUIDED (Rover answers UNSUPPORTED: this boat exists to be steered by heading);
+  heading targets are relative to the current set point, so a second relative turn adds to the first.
 """
 
 from __future__ import annotations
@@ -193,6 +209,8 @@ class Vehicle:
             t_s=0.0,
         )
         self.state = modes_mod.BoatState(self.plane)
+        self.state.wp_radius_m = self._param("WP_RADIUS")
+        self.state.loiter_radius_m = self._param("LOIT_RADIUS")
         self._use_rudder = True
         self._rudder_cmd_left_deg = 0.0
         self._setpoint_wfn_deg = y1_0
@@ -636,8 +654,11 @@ class Vehicle:
             self._set_model(new_model)
         elif name == "GUID_TIMEOUT":
             self._apply_guided_timeout()
-        elif name in _NAV_PARAM_NAMES and self.navigator is not None:
-            self.navigator.set_params(self._nav_params())
+        elif name in _NAV_PARAM_NAMES:
+            self.state.wp_radius_m = self._param("WP_RADIUS")
+            self.state.loiter_radius_m = self._param("LOIT_RADIUS")
+            if self.navigator is not None:
+                self.navigator.set_params(self._nav_params())
         elif name == "SYSID_THISMAV" and self.mission is not None:
             self.mission.sysid = int(value)
         elif name == "FS_GCS_ENABLE" and value == 0 and self.failsafe:
