@@ -410,3 +410,31 @@ def test_hold_keeps_the_heading_it_has():
     assert settled_near(samples, 90.0)
     ack(gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 4), M.MAV_CMD_DO_SET_MODE)
     assert settled_near(track(gcs, 20.0), 90.0)
+
+
+def test_set_position_target_velocity_steers_along_the_vector():
+    vehicle, gcs = make()
+    mask = 0xFFF & ~(
+        M.POSITION_TARGET_TYPEMASK_VX_IGNORE
+        | M.POSITION_TARGET_TYPEMASK_VY_IGNORE
+        | M.POSITION_TARGET_TYPEMASK_VZ_IGNORE
+    )
+    for _ in range(30):  # 15 s of "go east" streamed at 2 Hz
+        gcs.send(
+            M.MAVLink_set_position_target_local_ned_message(
+                0, 1, 1, M.MAV_FRAME_LOCAL_NED, mask, 0, 0, 0, 0.0, 4.0, 0, 0, 0, 0, 0, 0
+            )
+        )
+        gcs.run_for(0.5)
+    assert abs(wrap_180(vehicle.heading_cw_deg - 90.0)) < 4.0
+
+
+def test_a_heading_command_takes_over_from_a_position_target():
+    vehicle, gcs = make()
+    lat, lon = vehicle.plane.to_lat_lon(0.0, 300.0)
+    ack(gcs.command_long(M.MAV_CMD_DO_REPOSITION, -1, 0, 0, 0, lat, lon, 0), M.MAV_CMD_DO_REPOSITION)
+    gcs.run_for(5.0)
+    assert vehicle.mode.target_kind == "position" and vehicle.navigator.activity == "guided"
+    ack(gcs.command_long(M.MAV_CMD_CONDITION_YAW, 200, 0, 0, 0), M.MAV_CMD_CONDITION_YAW)
+    assert vehicle.mode.target_kind == "heading" and vehicle.navigator.activity == "idle"
+    assert settled_near(track(gcs, 30.0), 200.0)
