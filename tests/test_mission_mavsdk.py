@@ -1,7 +1,8 @@
-"""MAVSDK's MissionRaw plugin (PyPI ``mavsdk`` 4.x) uploads, downloads and sets the current item over UDP."""
+"""MAVSDK (PyPI ``mavsdk`` 4.x) over UDP: MissionRaw upload, download, current item, fence; goto_location."""
 
 from __future__ import annotations
 
+import math
 import socket
 import threading
 import time
@@ -13,7 +14,10 @@ pytestmark = [pytest.mark.udp, pytest.mark.client]
 
 mavsdk = pytest.importorskip("mavsdk")
 from mavsdk import ComponentType, Configuration, Mavsdk  # noqa: E402
+from mavsdk.plugins.action import Action  # noqa: E402
 from mavsdk.plugins.mission_raw import MissionItem, MissionRaw  # noqa: E402
+
+from mavsail.geo import LocalTangentPlane  # noqa: E402
 
 MISSIONS = Path(__file__).resolve().parent.parent / "sim" / "missions"
 
@@ -75,6 +79,51 @@ def test_mavsdk_mission_raw_round_trip(gcs, mavsail_run) -> None:
 
         mission.clear_mission()
         assert len(mission.download_mission()) == 1  # only home remains
+        assert boat.stop() == 0
+    finally:
+        sdk.destroy()
+
+
+def test_mavsdk_goto_location_brings_the_boat_there(gcs, mavsail_run) -> None:
+    plane = LocalTangentPlane(50.7850, -1.2850)
+    port = _free_udp_port()
+    sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    try:
+        sdk.add_any_connection(f"udpin://127.0.0.1:{port}")
+        boat = mavsail_run(
+            "--out",
+            f"udpout:127.0.0.1:{port}",
+            "--out",
+            gcs.out_url,
+            "--home",
+            "50.7850,-1.2850,0,0",
+            "--speedup",
+            "20",
+        )
+        system = sdk.first_autopilot(15.0)
+        assert system is not None, "MAVSDK found no autopilot"
+        action = Action(system)
+        action.arm()
+        target_ne = (-150.0, 120.0)
+        lat, lon = plane.to_lat_lon(*target_ne)
+        done: list[object] = []
+        worker = threading.Thread(
+            target=lambda: done.append(action.goto_location(lat, lon, 0.0, math.nan)), daemon=True
+        )
+        worker.start()
+        worker.join(10.0)
+        assert done, "MAVSDK goto_location got no answer"
+        gcs.wait_heartbeat()
+        deadline = time.monotonic() + 200.0 / 20 + 15.0
+        closest_m = math.inf
+        while closest_m > 25.0 and time.monotonic() < deadline:  # LOIT_RADIUS 20 m and a margin
+            pos = gcs.recv("GLOBAL_POSITION_INT", 2.0)
+            if pos is not None:
+                n, e = plane.to_ne(pos.lat * 1e-7, pos.lon * 1e-7)
+                closest_m = min(closest_m, math.hypot(n - target_ne[0], e - target_ne[1]))
+        assert closest_m <= 25.0, f"the boat came no closer than {closest_m:.0f} m"
+        hb = gcs.recv("HEARTBEAT", 3.0, lambda h: h.get_srcComponent() == 1)
+        assert hb is not None and hb.custom_mode == 15  # GUIDED
         assert boat.stop() == 0
     finally:
         sdk.destroy()
