@@ -202,3 +202,18 @@ def test_set_current_right_after_an_upload_while_disarmed():
     reached = []
     gcs.run_for(60.0, lambda t, m: reached.append(m.seq) if m.get_type() == "MISSION_ITEM_REACHED" else None)
     assert reached[:2] == [3, 4]
+
+
+def test_switching_from_auto_to_guided_pauses_the_mission():
+    vehicle, gcs = make()
+    upload(gcs, SQUARE_NE)
+    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 10)
+    gcs.run_for(5.0)
+    assert result(gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 15), 176) == M.MAV_RESULT_ACCEPTED
+    assert vehicle.navigator.activity == "idle"
+    gcs.command_long(M.MAV_CMD_CONDITION_YAW, 270, 0, 0, 0)
+    got = gcs.run_for(90.0)
+    assert not [m for m in got if m.get_type() == "MISSION_ITEM_REACHED"]
+    assert vehicle.mode_name == "GUIDED"
+    assert abs(((vehicle.heading_cw_deg - 270.0) + 180.0) % 360.0 - 180.0) < 5.0

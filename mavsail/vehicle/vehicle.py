@@ -1031,8 +1031,7 @@ class Vehicle:
             return _FAILED
         self._mode = mode
         if self.navigator is not None and not isinstance(mode, self._navigator_mode_types):
-            if not isinstance(mode, modes_mod.GuidedMode):
-                self.navigator.stop()
+            self.navigator.stop()  # a mission pauses; GUIDED starts with no target
         if self.armed:
             mode.on_arm(now_s)
         self._next_guidance_step = self._steps
