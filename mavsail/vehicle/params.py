@@ -1,10 +1,12 @@
 """The vehicle's parameter table: every parameter a ground station sees, with range, default, units, meaning.
 
-This table is the documentation: :func:`markdown_table` prints it for the README. Names follow ArduPilot Rover
-where Rover has the parameter (``SYSID_THISMAV``, ``CRUISE_SPEED``, ``FS_GCS_ENABLE`` ...); the
-paper's gains, boat and environment are new names grouped by prefix (``HDG_`` heading controller, ``CTL_``
-controller imperfections, ``ENV_`` environment, ``BOAT_`` hull and rudder). A parameter with a ``model_path``
-is a field of the :class:`mavsail.model.YawModel` and takes effect live through ``YawStepper.set_model``.
+This table is the documentation: :func:`markdown_table` renders it for the README
+(``python -c "from mavsail.vehicle import markdown_table; print(markdown_table())"``).
+Names follow ArduPilot Rover where Rover has the parameter (``SYSID_THISMAV``, ``CRUISE_SPEED``,
+``FS_GCS_ENABLE`` ...); the paper's gains, boat and environment are new names grouped by prefix
+(``HDG_`` heading controller, ``CTL_`` controller imperfections, ``ENV_`` environment, ``BOAT_`` hull and
+rudder). A parameter with a ``model_path`` is a field of the :class:`mavsail.model.YawModel` and takes
+effect live through ``YawStepper.set_model``.
 
 Values travel as MAVLink REAL32 or integer types with C-cast encoding (the float carries the integer's value).
 """
@@ -385,7 +387,7 @@ PARAMS: tuple[ParamSpec, ...] = tuple(
                 0,
                 4,
                 "",
-                "Failsafe action (RTL falls back to HOLD until RTL exists)",
+                "Failsafe action (there is no SmartRTL: 3 is RTL, 4 is HOLD)",
                 INT8,
                 _FS_ACTIONS,
             ),
@@ -485,9 +487,3 @@ def markdown_table() -> str:
             allowed = f"{spec.min:g} .. {spec.max:g}"
         lines.append(f"| `{spec.name}` | {spec.default:g} | {allowed} | {spec.units} | {spec.description} |")
     return "\n".join(lines) + "\n"
-
-
-if __name__ == "__main__":  # pragma: no cover - a documentation helper
-    import sys
-
-    sys.stdout.write(markdown_table())
