@@ -205,3 +205,25 @@ def test_same_seed_and_inputs_give_the_same_telemetry():
 
     assert run(7) == run(7)
     assert run(7) != run(8)  # the seed drives the controller noise (eq. 17)
+
+
+def test_polling_at_next_deadline_always_makes_progress():
+    # the shell sleeps until next_deadline(): after polling there, the next deadline must be later
+    vehicle, gcs = make()
+    gcs.send(M.MAVLink_param_set_message(1, 1, b"FS_GCS_ENABLE", 1, M.MAV_PARAM_TYPE_INT8))
+    gcs.send(M.MAVLink_heartbeat_message(M.MAV_TYPE_GCS, 8, 0, 0, 0, 3))
+    gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 15)
+    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    gcs.send(M.MAVLink_param_request_list_message(1, 1))
+    gcs.send(M.MAVLink_set_attitude_target_message(0, 1, 1, 0x7F & ~0x04, [1, 0, 0, 0], 0, 0, 0.1, 0))
+    gcs.send(M.MAVLink_mission_count_message(1, 1, 3, 0))  # an upload left hanging: retries, then cancel
+    t = gcs.now_s
+    for _ in range(2000):
+        deadline = vehicle.next_deadline()
+        assert deadline >= t
+        t = deadline
+        vehicle.poll(t)
+        assert vehicle.next_deadline() > t
+        if t > 20.0:
+            break
+    assert t > 20.0 and vehicle.failsafe
