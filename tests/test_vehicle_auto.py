@@ -217,3 +217,23 @@ def test_switching_from_auto_to_guided_pauses_the_mission():
     assert not [m for m in got if m.get_type() == "MISSION_ITEM_REACHED"]
     assert vehicle.mode_name == "GUIDED"
     assert abs(((vehicle.heading_cw_deg - 270.0) + 180.0) % 360.0 - 180.0) < 5.0
+
+
+def test_fence_enable_command_switches_the_fence_off_and_on():
+    vehicle, gcs = make()
+    upload(
+        gcs,
+        [(60, -60), (60, 60), (-60, 60), (-60, -60)],
+        mission_type=1,
+        command=M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+    )
+    assert result(gcs.command_long(M.MAV_CMD_DO_FENCE_ENABLE, 0), 207) == M.MAV_RESULT_ACCEPTED
+    assert vehicle.param_values()["FENCE_ENABLE"] == 0
+    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 4)
+    gcs.run_for(20.0)  # 100 m north, outside the fence, nothing happens
+    assert vehicle.mode_name == "HOLD"
+    assert result(gcs.command_long(M.MAV_CMD_DO_FENCE_ENABLE, 5), 207) == M.MAV_RESULT_DENIED
+    assert result(gcs.command_long(M.MAV_CMD_DO_FENCE_ENABLE, 1), 207) == M.MAV_RESULT_ACCEPTED
+    gcs.run_for(1.0)
+    assert vehicle.mode_name == "RTL"

@@ -301,6 +301,7 @@ class Vehicle:
             mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH: self._cmd_rtl,
             mavlink.MAV_CMD_MISSION_START: self._cmd_mission_start,
             mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: self._cmd_set_mission_current,
+            mavlink.MAV_CMD_DO_FENCE_ENABLE: self._cmd_fence_enable,
         }
 
     # =====================================================================================================
@@ -1234,6 +1235,12 @@ class Vehicle:
         if number not in self._modes:
             return _UNSUPPORTED
         return self._change_mode(number, now_s)
+
+    def _cmd_fence_enable(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
+        if not _finite(c.p1) or c.p1 not in (0.0, 1.0):
+            return _DENIED
+        self.set_param("FENCE_ENABLE", c.p1, now_s)
+        return _ACCEPTED
 
     def _cmd_mission_start(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
         number = modes_mod.ROVER_MODE_NUMBERS["AUTO"]
