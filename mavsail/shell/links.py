@@ -82,7 +82,8 @@ class LinkAddress:
             raise LinkError("udpout needs a destination port other than 0")
         if not _is_loopback(self.host):
             raise LinkError(
-                f"{self.host!r} is not a loopback address: mavsail only talks to this machine (use 127.0.0.1)"
+                f"{self.host!r} is not an IPv4 loopback address: mavsail only talks to this machine "
+                "(use 127.0.0.1)"
             )
 
     @property
