@@ -78,11 +78,11 @@ def _lockstep_session(tmp_path, name: str, station: Station) -> bytes:
         30: cmd(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 1),
         40: cmd(mavlink2.MAV_CMD_CONDITION_YAW, 60),
     }
+    loop.run_once(wait=False)
     for tick in range(600):  # 6 s of simulated time in 10 ms ticks
         if tick in script:
             station.send_to(link, script[tick])
-        loop.run_once(wait=False)
-        clock.advance(0.01)
+        loop.step(0.01)
     loop.close()
     station.drain()
     return (tmp_path / f"{name}.tlog").read_bytes()
@@ -109,6 +109,15 @@ def test_lockstep_runs_with_the_same_seed_and_inputs_give_identical_tlogs(tmp_pa
                     mavlink2.MAV_CMD_CONDITION_YAW]
     assert sum(m.get_type() == "ATTITUDE" for m in msgs) >= 55
     assert first == second
+
+
+def test_step_needs_a_lockstep_clock():
+    loop = LiveLoop([_boat()], SpeedupClock(1.0))
+    try:
+        with pytest.raises(TypeError, match="LockstepClock"):
+            loop.step(0.01)
+    finally:
+        loop.close()
 
 
 def test_replies_go_to_the_asking_link_and_telemetry_to_every_link(tmp_path):

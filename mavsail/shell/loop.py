@@ -273,6 +273,18 @@ class LiveLoop:
                 link.flush()
         self._housekeeping()
 
+    def step(self, dt_s: float) -> None:
+        """Lockstep: move a :class:`~mavsail.shell.clock.LockstepClock` on by ``dt_s`` and run one iteration.
+
+        What has arrived on the sockets is delivered at the new time; nothing waits for the wall clock,
+        so the same seed and the same inputs give the same telemetry log.
+        """
+        advance = getattr(self.clock, "advance", None)
+        if advance is None:
+            raise TypeError("step() needs a LockstepClock; a SpeedupClock runs with run()")
+        advance(dt_s)
+        self.run_once(wait=False)
+
     def _housekeeping(self) -> None:
         wall_now_s = self._wall_s()
         for boat in self.boats:
