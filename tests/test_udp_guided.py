@@ -97,7 +97,7 @@ def test_malformed_datagrams_are_counted_and_the_boat_keeps_going(gcs, mavsail_r
     att2 = gcs.recv("ATTITUDE", condition=lambda m: m.time_boot_ms > att1.time_boot_ms + 1000)
     assert att2 is not None, "telemetry stopped after junk"
     assert boat.stop() == 0
-    line = boat.wait_for_line("malformed")
+    line = boat.wait_for_line("malformed datagrams")
     malformed = int(line.split("(")[1].split()[0])
     assert malformed >= 290, line
     assert math.isfinite(att2.yaw)

@@ -352,10 +352,12 @@ def main(args: argparse.Namespace) -> int:
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-    counters = [link.counters for link in boat.links]
-    logger.info("stopped at simulated %.1f s: %d messages in (%d malformed datagrams), %d out",
-                loop.now_s, sum(c.rx_messages for c in counters), sum(c.rx_malformed for c in counters),
-                sum(c.tx_messages for c in counters))
+    logger.info("stopped at simulated %.1f s", loop.now_s)
+    for link in boat.links:
+        c = link.counters
+        logger.info("link %d %s: in %d messages, %d bytes (%d malformed datagrams, %d unknown ids, "
+                    "%d bad signatures); out %d messages", link.number, link.address.url, c.rx_messages,
+                    c.rx_bytes, c.rx_malformed, c.rx_unknown, c.rx_bad_signature, c.tx_messages)
     return 0
 
 
