@@ -117,4 +117,4 @@ def test_mavproxy_downloads_params_quickly_and_steers_the_boat(tmp_path, gcs, ma
         assert boat.stop() == 0
     finally:
         mavproxy.close()
-    assert not any(Path.cwd().glob("mav.tlog*")), "MAVProxy wrote logs outside its temporary directory"
+    assert (tmp_path / "mav.tlog").exists(), "MAVProxy's logs should go to its temporary directory"
