@@ -228,3 +228,26 @@ def test_a_short_stall_at_high_speedup_slips_quietly(caplog):
     assert not any("cannot sustain" in r.getMessage() for r in caplog.records)
     assert 95.0 < loop.stats.achieved_speedup < 97.0
     assert loop.now_s == pytest.approx(310.0)
+
+
+def test_one_loop_serves_two_boats_each_on_its_own_links(station):
+    first = Boat(vehicle=Vehicle(VehicleConfig(sysid=1, home_lat_deg=50.78, home_lon_deg=-1.27), 0.0),
+                 links=[open_link("udpin:127.0.0.1:0", 0)])
+    second = Boat(vehicle=Vehicle(VehicleConfig(sysid=2, home_lat_deg=50.78, home_lon_deg=-1.26), 0.0),
+                  links=[open_link("udpin:127.0.0.1:0", 0)])
+    other = Station()
+    clock = LockstepClock()
+    loop = LiveLoop([first, second], clock)
+    try:
+        station.send_to(first.links[0], mavlink2.MAVLink_param_request_read_message(1, 1, b"HDG_GP", -1))
+        other.send_to(second.links[0], mavlink2.MAVLink_param_request_read_message(2, 1, b"HDG_GP", -1))
+        for _ in range(150):
+            loop.step(0.01)
+        got_first, got_second = station.drain(), other.drain()
+    finally:
+        loop.close()
+        other.close()
+    assert {m.get_srcSystem() for m in got_first} == {1} and {m.get_srcSystem() for m in got_second} == {2}
+    assert any(m.get_type() == "PARAM_VALUE" for m in got_first)
+    assert any(m.get_type() == "PARAM_VALUE" for m in got_second)
+    assert first.vehicle.time_s == pytest.approx(1.5, abs=0.01) == second.vehicle.time_s
