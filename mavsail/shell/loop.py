@@ -23,7 +23,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from mavsail.shell.clock import Clock
 from mavsail.shell.links import Link
@@ -46,6 +46,30 @@ def lower_timer_slack() -> bool:
         return False
 
 
+Outgoing = tuple[int | None, Any]
+
+
+class SansIoVehicle(Protocol):
+    """What the loop drives: :class:`mavsail.vehicle.Vehicle`, or any boat honouring the same contract.
+
+    Time is always an argument; the vehicle never reads a clock or touches a socket.
+    """
+
+    @property
+    def sysid(self) -> int: ...
+
+    @property
+    def params_version(self) -> int: ...
+
+    def receive(self, msg: Any, now_s: float, link: int = 0) -> list[Outgoing]: ...
+
+    def poll(self, now_s: float) -> list[Outgoing]: ...
+
+    def next_deadline(self) -> float: ...
+
+    def param_values(self) -> dict[str, float]: ...
+
+
 @dataclass
 class Boat:
     """One vehicle served by the loop, with its links and the files it persists to.
@@ -57,7 +81,7 @@ class Boat:
     attribute (set by SETUP_SIGNING) overrides it whenever that is not None.
     """
 
-    vehicle: Any
+    vehicle: SansIoVehicle
     links: Sequence[Link]
     tlog: TlogWriter | None = None
     params_path: Path | None = None
@@ -93,7 +117,7 @@ class Boat:
             self._signing_key_applied = key
             logger.info("MAVLink signing %s", "on: unsigned packets are dropped" if key else "off")
 
-    def send(self, outgoing: Sequence[tuple[int | None, Any]], now_s: float) -> int:
+    def send(self, outgoing: Sequence[Outgoing], now_s: float) -> int:
         """Pack and send each ``(link number or None, message)``; log each once; return the count."""
         self._sync_sysid()
         for link_number, msg in outgoing:
