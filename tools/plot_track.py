@@ -1,0 +1,471 @@
+"""Plot a sailed track from a telemetry log: the route, the waypoints reached, and the cross-track error.
+
+Record a log with ``mavsail run --tlog square.tlog``, sail a route (``tools/sail_mission.py``), then::
+
+    .venv/bin/python tools/plot_track.py square.tlog                 # writes square.png
+    .venv/bin/python tools/plot_track.py square.tlog -o docs/track.png --mission sim/missions/square.waypoints
+
+From the log (read with pymavlink's ``mavutil.mavlink_connection``, every packet both ways, stamped with the
+boat's simulated time) it takes the boat's GLOBAL_POSITION_INT track, its HOME_POSITION (the plot's origin;
+else mission item 0, else the first position), the mission (the last one the boat sent in a download, or
+the last upload it accepted; ``--mission FILE`` overrides both), WP_RADIUS from PARAM_VALUE (else
+``--wp-radius``), MISSION_ITEM_REACHED and NAV_CONTROLLER_OUTPUT. The PNG (written atomically) has the
+track in metres north/east of home with the legs, numbered waypoints, their acceptance circles and the
+points where each MISSION_ITEM_REACHED arrived; and the cross-track error against time, AUTO shaded.
+
+It prints the waypoints reached in order and the worst cross-track error while the boat was armed in AUTO
+(NAV_CONTROLLER_OUTPUT.xtrack_error, the navigator's own figure), with the worst distance of the logged
+positions from the route's legs beside it (computed here, an independent check). A missing, empty or
+non-tlog file, or a log with no position of a boat, is one line on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+os.environ.setdefault("MAVLINK20", "1")  # parse MAVLink 2 (read when mavutil is imported)
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Circle  # noqa: E402
+from pymavlink import mavutil, mavwp  # noqa: E402
+
+from mavsail.geo import LocalTangentPlane  # noqa: E402
+
+EXIT_USAGE = 2
+ROVER_AUTO = 10
+MAV_TYPE_GCS = 6
+ARMED_FLAG = 128
+MISSION_ACCEPTED = 0
+CMD_NAV_RETURN_TO_LAUNCH = 20
+#: NAV commands whose lat/lon is a place the boat sails to (waypoint, loiters)
+PLACE_COMMANDS = frozenset({16, 17, 18, 19})
+DEFAULT_WP_RADIUS_M = 2.0  # the boat's WP_RADIUS default (mavsail.vehicle.params)
+
+
+class TrackError(ValueError):
+    """A file the tool cannot use; reported as one line with exit code 2."""
+
+
+@dataclass(frozen=True)
+class Item:
+    """A mission item as the plot needs it: seq, command, place, acceptance radius (0 = WP_RADIUS)."""
+
+    seq: int
+    command: int
+    lat_deg: float
+    lon_deg: float
+    accept_radius_m: float
+
+    @property
+    def is_place(self) -> bool:
+        """True for a navigation item with a real place (not 0,0)."""
+        return self.command in PLACE_COMMANDS and not (self.lat_deg == 0.0 and self.lon_deg == 0.0)
+
+
+@dataclass
+class TrackLog:
+    """What a telemetry log says about one boat's voyage; times are seconds from the log's first packet."""
+
+    sysid: int
+    packets: int
+    t_s: np.ndarray
+    lat_deg: np.ndarray
+    lon_deg: np.ndarray
+    home: tuple[float, float] | None
+    first_home: tuple[float, float] | None
+    mission: list[Item]
+    mission_source: str
+    wp_radius_m: float | None
+    reached: list[tuple[float, int]]
+    xtrack: list[tuple[float, float, bool]]  # time, xtrack_error_m, armed in AUTO
+    auto_spans: list[tuple[float, float]] = field(default_factory=list)
+
+
+def _item_from_msg(msg) -> Item:
+    if msg.get_type() == "MISSION_ITEM_INT":
+        lat, lon = msg.x / 1e7, msg.y / 1e7
+    else:
+        lat, lon = float(msg.x), float(msg.y)
+    return Item(int(msg.seq), int(msg.command), lat, lon, float(msg.param2) if msg.command == 16 else 0.0)
+
+
+def read_tlog(path: str | os.PathLike[str]) -> TrackLog:
+    """Read a ``.tlog`` written by ``mavsail run --tlog`` (or MAVProxy) into a :class:`TrackLog`.
+
+    Raises
+    ------
+    TrackError
+        For a missing, empty or non-tlog file, or one with no GLOBAL_POSITION_INT from a boat.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise TrackError(f"{p}: no such file")
+    if not p.is_file():
+        raise TrackError(f"{p}: not a file")
+    if p.stat().st_size == 0:
+        raise TrackError(f"{p}: empty file")
+    try:
+        conn = mavutil.mavlink_connection(str(p))
+    except Exception as exc:  # pymavlink's readers raise anything for a file that is not theirs
+        raise TrackError(f"{p}: cannot be read as a telemetry log ({exc})") from None
+    if not isinstance(conn, mavutil.mavlogfile):
+        raise TrackError(f"{p}: pymavlink reads it as a {type(conn).__name__}, not a telemetry log (.tlog)")
+    try:
+        return _scan(conn, p)
+    finally:
+        conn.close()
+
+
+def _scan(conn, p: Path) -> TrackLog:
+    sysid: int | None = None
+    t0: float | None = None
+    packets = bad = 0
+    t: list[float] = []
+    lat: list[float] = []
+    lon: list[float] = []
+    homes: list[tuple[float, float]] = []
+    mission: list[Item] = []
+    mission_source = "none in the log"
+    download: dict | None = None
+    upload: dict | None = None
+    wp_radius: float | None = None
+    reached: list[tuple[float, int]] = []
+    xtrack: list[tuple[float, float, bool]] = []
+    auto_spans: list[tuple[float, float]] = []
+    auto_since: float | None = None
+    in_auto = False
+    now = 0.0
+    while True:
+        try:
+            msg = conn.recv_msg()
+        except Exception as exc:  # a truncated or foreign file can break the reader itself
+            raise TrackError(f"{p}: not a telemetry log ({exc})") from None
+        if msg is None:
+            break
+        kind = msg.get_type()
+        if kind == "BAD_DATA":
+            bad += 1
+            continue
+        packets += 1
+        stamp = getattr(msg, "_timestamp", None)
+        if stamp is not None:
+            if t0 is None:
+                t0 = stamp
+            now = stamp - t0
+        src = msg.get_srcSystem()
+        if kind == "HEARTBEAT":
+            if msg.type == MAV_TYPE_GCS or msg.get_srcComponent() != 1:
+                continue
+            if sysid is None:
+                sysid = src
+            if src != sysid:
+                continue
+            auto = msg.custom_mode == ROVER_AUTO and bool(msg.base_mode & ARMED_FLAG)
+            if auto and not in_auto:
+                auto_since = now
+            elif in_auto and not auto and auto_since is not None:
+                auto_spans.append((auto_since, now))
+            in_auto = auto
+            continue
+        if sysid is None:
+            continue
+        mission_type = getattr(msg, "mission_type", 0)
+        from_boat = src == sysid
+        if from_boat:
+            if kind == "GLOBAL_POSITION_INT":
+                if msg.lat == 0 and msg.lon == 0:
+                    continue
+                t.append(now)
+                lat.append(msg.lat / 1e7)
+                lon.append(msg.lon / 1e7)
+            elif kind == "HOME_POSITION":
+                homes.append((msg.latitude / 1e7, msg.longitude / 1e7))
+            elif kind == "NAV_CONTROLLER_OUTPUT":
+                if math.isfinite(msg.xtrack_error):
+                    xtrack.append((now, float(msg.xtrack_error), in_auto))
+            elif kind == "MISSION_ITEM_REACHED":
+                reached.append((now, int(msg.seq)))
+            elif kind == "PARAM_VALUE" and msg.param_id == "WP_RADIUS":
+                wp_radius = float(msg.param_value)
+            elif kind == "MISSION_COUNT" and mission_type == 0:
+                download = {"count": int(msg.count), "items": {}}
+            elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM") and mission_type == 0 and download is not None:
+                download["items"][int(msg.seq)] = _item_from_msg(msg)
+                if len(download["items"]) == download["count"]:
+                    mission = [download["items"][s] for s in sorted(download["items"])]
+                    mission_source = "downloaded from the boat"
+                    download = None
+            elif kind == "MISSION_ACK" and mission_type == 0 and upload is not None:
+                if msg.type == MISSION_ACCEPTED and len(upload["items"]) == upload["count"]:
+                    mission = [upload["items"][s] for s in sorted(upload["items"])]
+                    mission_source = "uploaded to the boat (accepted)"
+                upload = None
+        elif getattr(msg, "target_system", sysid) == sysid:
+            if kind == "MISSION_COUNT" and mission_type == 0:
+                upload = {"count": int(msg.count), "items": {}}
+            elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM") and mission_type == 0 and upload is not None:
+                if 0 <= msg.seq < upload["count"]:
+                    upload["items"][int(msg.seq)] = _item_from_msg(msg)
+    if in_auto and auto_since is not None:
+        auto_spans.append((auto_since, now))
+    if packets == 0:
+        raise TrackError(f"{p}: not a telemetry log (no MAVLink packet in {bad} unreadable chunks)")
+    if sysid is None:
+        raise TrackError(f"{p}: no HEARTBEAT from a boat in {packets} packets")
+    if not t:
+        raise TrackError(f"{p}: no GLOBAL_POSITION_INT from the boat (sysid {sysid}): nothing to plot")
+    return TrackLog(
+        sysid=sysid, packets=packets, t_s=np.asarray(t), lat_deg=np.asarray(lat), lon_deg=np.asarray(lon),
+        home=homes[-1] if homes else None, first_home=homes[0] if homes else None,
+        mission=mission, mission_source=mission_source, wp_radius_m=wp_radius,
+        reached=reached, xtrack=xtrack, auto_spans=auto_spans,
+    )
+
+
+def load_mission_file(path: str) -> list[Item]:
+    """Mission items of a QGC WPL 110 file (``--mission``).
+
+    Raises
+    ------
+    TrackError
+        If the file is missing, malformed or empty.
+    """
+    if not os.path.isfile(path):
+        raise TrackError(f"--mission {path}: no such file")
+    loader = mavwp.MAVWPLoader()
+    try:
+        loader.load(path)
+    except Exception as exc:  # mavwp raises bare Exceptions for a malformed line
+        raise TrackError(f"--mission {path}: not a QGC WPL file ({exc})") from None
+    if loader.count() == 0:
+        raise TrackError(f"--mission {path}: no mission items")
+    return [_item_from_msg(loader.wp(i)) for i in range(loader.count())]
+
+
+def route_points(mission: list[Item], home_ne: tuple[float, float], plane: LocalTangentPlane) -> list:
+    """The route as sailed in order: home, each place (seq, north, east), home again after an RTL item."""
+    points: list[tuple[int | None, float, float]] = [(None, *home_ne)]
+    for item in mission[1:]:
+        if item.is_place:
+            points.append((item.seq, *plane.to_ne(item.lat_deg, item.lon_deg)))
+        elif item.command == CMD_NAV_RETURN_TO_LAUNCH:
+            points.append((item.seq, *home_ne))
+    return points
+
+
+def distance_to_route_m(north_m: np.ndarray, east_m: np.ndarray, points: list) -> np.ndarray:
+    """Distance of each position from the nearest leg of the route (inf with no leg)."""
+    best = np.full(north_m.shape, np.inf)
+    for (_, an, ae), (_, bn, be) in zip(points[:-1], points[1:], strict=True):
+        dn, de = bn - an, be - ae
+        length2 = dn * dn + de * de
+        if length2 == 0.0:
+            frac = np.zeros_like(north_m)
+        else:
+            frac = np.clip(((north_m - an) * dn + (east_m - ae) * de) / length2, 0.0, 1.0)
+        best = np.minimum(best, np.hypot(north_m - (an + frac * dn), east_m - (ae + frac * de)))
+    return best
+
+
+@dataclass(frozen=True)
+class Summary:
+    """The figures :func:`summarise` prints."""
+
+    reached: list[int]
+    worst_xtrack_m: float | None
+    xtrack_samples: int
+    xtrack_scope: str
+    worst_route_m: float | None
+
+
+def _in_spans(t_s: np.ndarray, spans: list[tuple[float, float]]) -> np.ndarray:
+    mask = np.zeros(t_s.shape, dtype=bool)
+    for a, b in spans:
+        mask |= (t_s >= a) & (t_s <= b)
+    return mask
+
+
+def summarise(log: TrackLog, mission: list[Item], plane: LocalTangentPlane, home_ne) -> Summary:
+    """Waypoints reached in order (repeats once), worst cross-track error, worst distance off the route."""
+    reached: list[int] = []
+    for _, seq in log.reached:
+        if not reached or reached[-1] != seq:
+            reached.append(seq)
+    auto = [abs(x) for _, x, a in log.xtrack if a]
+    if auto:
+        worst, n, scope = max(auto), len(auto), "armed in AUTO"
+    elif log.xtrack:
+        worst, n, scope = max(abs(x) for _, x, _ in log.xtrack), len(log.xtrack), "all samples (no AUTO)"
+    else:
+        worst, n, scope = None, 0, "no NAV_CONTROLLER_OUTPUT in the log"
+    worst_route = None
+    points = route_points(mission, home_ne, plane)
+    if len(points) > 1 and log.auto_spans:
+        mask = _in_spans(log.t_s, log.auto_spans)
+        if mask.any():
+            north, east = _track_ne(log, plane)
+            worst_route = float(distance_to_route_m(north[mask], east[mask], points).max())
+    return Summary(reached, worst, n, scope, worst_route)
+
+
+def _track_ne(log: TrackLog, plane: LocalTangentPlane) -> tuple[np.ndarray, np.ndarray]:
+    ne = np.array([plane.to_ne(a, b) for a, b in zip(log.lat_deg, log.lon_deg, strict=True)])
+    return ne[:, 0], ne[:, 1]
+
+
+def plot(log: TrackLog, mission: list[Item], mission_source: str, wp_radius_m: float, summary: Summary,
+         plane: LocalTangentPlane, home_ne: tuple[float, float], title: str):
+    """The figure: track and route on the left (metres north/east of home), cross-track error on the right."""
+    north, east = _track_ne(log, plane)
+    fig, (ax, ax_x) = plt.subplots(1, 2, figsize=(11.0, 5.0), gridspec_kw={"width_ratios": [1.0, 1.15]})
+    points = route_points(mission, home_ne, plane)
+    if len(points) > 1:
+        ax.plot([p[2] for p in points], [p[1] for p in points], "--", color="0.55", lw=1.0,
+                label=f"route ({mission_source})")
+    for item in mission[1:]:
+        if not item.is_place:
+            continue
+        n, e = plane.to_ne(item.lat_deg, item.lon_deg)
+        radius = item.accept_radius_m if item.accept_radius_m > 0 else wp_radius_m
+        ax.add_patch(Circle((e, n), radius, fill=False, color="tab:green", lw=0.8))
+        ax.plot(e, n, "o", ms=5, mfc="white", mec="tab:green")
+        ax.annotate(str(item.seq), (e, n), textcoords="offset points", xytext=(6, 6), color="tab:green",
+                    fontsize=10, fontweight="bold")
+    ax.plot(east, north, "-", color="tab:blue", lw=1.2, label="track (GLOBAL_POSITION_INT)")
+    ax.plot(east[0], north[0], ">", color="tab:blue", ms=7)
+    ax.plot(home_ne[1], home_ne[0], "^", color="black", ms=9, label="home")
+    if log.reached:
+        times = np.array([tr for tr, _ in log.reached])
+        rn, re = np.interp(times, log.t_s, north), np.interp(times, log.t_s, east)
+        ax.plot(re, rn, "x", color="tab:red", ms=9, mew=2, label="MISSION_ITEM_REACHED")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("east of home (m)")
+    ax.set_ylabel("north of home (m)")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, lw=0.4, alpha=0.6)
+    ax.legend(loc="best", fontsize=8)
+    circle_note = f"acceptance circles: WP_RADIUS {wp_radius_m:g} m"
+    ax.text(0.01, 0.01, circle_note, transform=ax.transAxes, fontsize=8, color="tab:green")
+
+    if log.xtrack:
+        tx = np.array([x[0] for x in log.xtrack])
+        vx = np.array([x[1] for x in log.xtrack])
+        ax_x.plot(tx, vx, "-", color="tab:purple", lw=1.0)
+    for a, b in log.auto_spans:
+        ax_x.axvspan(a, b, color="tab:orange", alpha=0.12, lw=0)
+    for tr, seq in log.reached:
+        ax_x.axvline(tr, color="tab:red", lw=0.6, alpha=0.7)
+        ax_x.annotate(str(seq), (tr, 1.0), xycoords=("data", "axes fraction"), xytext=(2, -12),
+                      textcoords="offset points", color="tab:red", fontsize=8)
+    ax_x.axhline(0.0, color="0.3", lw=0.6)
+    worst = "no data" if summary.worst_xtrack_m is None else f"worst {summary.worst_xtrack_m:.2f} m"
+    ax_x.set_title(f"NAV_CONTROLLER_OUTPUT cross-track error, AUTO shaded ({worst})", fontsize=10)
+    ax_x.set_xlabel("simulated time (s)")
+    ax_x.set_ylabel("xtrack_error (m, + right of the leg)")
+    ax_x.grid(True, lw=0.4, alpha=0.6)
+    fig.tight_layout()
+    return fig
+
+
+def write_png_atomically(fig, path: Path) -> None:
+    """Save ``fig`` as PNG next to ``path`` and rename it into place, so ``path`` is never half written."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            fig.savefig(f, format="png", dpi=90)
+            f.flush()
+            os.fsync(f.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; a plot is an ordinary file
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("tlog", help="telemetry log written by `mavsail run --tlog FILE`")
+    parser.add_argument("-o", "--output", type=Path, default=None,
+                        help="PNG to write (default: the log's name with .png)")
+    parser.add_argument("--mission", default=None, metavar="FILE.waypoints",
+                        help="draw this QGC WPL route instead of the mission found in the log")
+    parser.add_argument("--wp-radius", type=float, default=None, metavar="M",
+                        help=f"acceptance radius to draw when the log has no WP_RADIUS "
+                             f"(default {DEFAULT_WP_RADIUS_M:g}, the boat's default)")
+    args = parser.parse_args(argv)
+    try:
+        if args.wp_radius is not None and not 0 < args.wp_radius < math.inf:
+            raise TrackError(f"--wp-radius must be > 0 and finite, got {args.wp_radius!r}")
+        output = args.output if args.output is not None else Path(args.tlog).with_suffix(".png")
+        if not output.parent.is_dir():
+            raise TrackError(f"--output {output}: directory {str(output.parent)!r} does not exist")
+        if output.is_dir():
+            raise TrackError(f"--output {output}: is a directory")
+        mission_file = load_mission_file(args.mission) if args.mission is not None else None
+        log = read_tlog(args.tlog)
+    except TrackError as exc:
+        print(f"plot_track: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+
+    if mission_file is not None:
+        mission, source = mission_file, Path(args.mission).name
+    else:
+        mission, source = log.mission, log.mission_source
+    origin = log.first_home or (
+        (mission[0].lat_deg, mission[0].lon_deg) if mission and not mission[0].lat_deg == 0.0 else None
+    ) or (float(log.lat_deg[0]), float(log.lon_deg[0]))
+    plane = LocalTangentPlane(*origin)
+    home_ne = plane.to_ne(*(log.home or origin))
+    if log.wp_radius_m is not None:
+        wp_radius, radius_source = log.wp_radius_m, "from the log"
+    else:
+        wp_radius = args.wp_radius if args.wp_radius is not None else DEFAULT_WP_RADIUS_M
+        radius_source = "--wp-radius" if args.wp_radius is not None else "default, not in the log"
+    summary = summarise(log, mission, plane, home_ne)
+
+    duration = float(log.t_s[-1] - log.t_s[0])
+    title = (f"{Path(args.tlog).name}: {len(log.t_s)} positions over {duration:.0f} s, "
+             f"reached {', '.join(map(str, summary.reached)) or 'none'}")
+    fig = plot(log, mission, source, wp_radius, summary, plane, home_ne, title)
+    try:
+        write_png_atomically(fig, output)
+    except OSError as exc:
+        print(f"plot_track: error: cannot write {output}: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    finally:
+        plt.close(fig)
+
+    print(f"track: {len(log.t_s)} positions over {duration:.1f} s of simulated time, boat sysid {log.sysid}, "
+          f"home {origin[0]:.6f},{origin[1]:.6f}")
+    places = sum(1 for item in mission[1:] if item.is_place)
+    print(f"mission: {len(mission)} items, {places} places ({source}); "
+          f"WP_RADIUS {wp_radius:g} m ({radius_source})")
+    print(f"waypoints reached in order: {', '.join(map(str, summary.reached)) or 'none'}")
+    if summary.worst_xtrack_m is None:
+        print("worst cross-track error: none (no NAV_CONTROLLER_OUTPUT in the log)")
+    else:
+        print(f"worst cross-track error: {summary.worst_xtrack_m:.2f} m "
+              f"(NAV_CONTROLLER_OUTPUT, {summary.xtrack_samples} samples, {summary.xtrack_scope})")
+    if summary.worst_route_m is not None:
+        print(f"worst distance of the track from the route's legs in AUTO: {summary.worst_route_m:.2f} m")
+    print(f"wrote {output}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
