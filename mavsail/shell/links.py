@@ -51,7 +51,7 @@ SIGNING_KEY_BYTES = 32
 
 
 def signing_key_from_passphrase(passphrase: str) -> bytes:
-    """The 32-byte signing key of a passphrase: its SHA-256, as MAVProxy's ``signing setup`` makes it."""
+    """The 32-byte signing key of a passphrase: its SHA-256, as MAVProxy's ``signing key`` makes it."""
     if not passphrase:
         raise ValueError("the signing passphrase must not be empty")
     return hashlib.sha256(passphrase.encode("utf-8")).digest()

@@ -141,7 +141,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--tlog", type=Path, default=None, metavar="FILE",
                         help="write a MAVLink telemetry log of both directions (mavlogdump.py, MAVExplorer)")
     parser.add_argument("--signing-passphrase", default=None, metavar="TEXT",
-                        help="sign MAVLink 2 with the key of TEXT (as MAVProxy's `signing setup TEXT`) "
+                        help="sign MAVLink 2 with the key of TEXT (in MAVProxy: `signing key TEXT`) "
                              "and drop unsigned packets")
     parser.add_argument("--seed", type=int, default=None,
                         help="random seed for the controller noise (default: the scenario's, else 0)")
