@@ -1336,6 +1336,30 @@ class Vehicle:
             mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, base, mode.number, status, 3
         )
 
+    def _sys_status_bits(self) -> tuple[int, int, int]:
+        """SYS_STATUS sensor bits ``(present, enabled, health)``, the fence reported as ArduPilot does.
+
+        ArduPilot (``GCS_MAVLINK::update_sensor_status_flags`` with ``AC_Fence::sys_status_*``) marks the
+        GEOFENCE sensor present when a fence is loaded, enabled when it is also switched on (FENCE_ENABLE)
+        with an action other than report-only, and *healthy unless a loaded fence is breached*, so a boat
+        without a fence is healthy. Ground stations read a cleared health bit as a breach: MAVProxy says
+        "fence breach" and QGroundControl shows the fence red.
+        """
+        present = enabled = _SENSORS | _PREARM
+        health = _SENSORS | (0 if self._prearm_failure() else _PREARM)
+        fence = mavlink.MAV_SYS_STATUS_GEOFENCE
+        nav = self.navigator
+        if nav is not None and self.mission is not None:
+            nav.sync(self.mission)  # a fence uploaded while disarmed counts before the first guidance update
+        if nav is None or not nav.has_fence:
+            return present, enabled, health | fence
+        present |= fence
+        if self._param("FENCE_ENABLE") != 0 and int(self._param("FENCE_ACTION")) != 0:
+            enabled |= fence
+        if not nav.fence_breach_active:
+            health |= fence
+        return present, enabled, health
+
     def _servo_rudder_pwm(self) -> int:
         limit = self._param("RUDDER_LIMIT")
         pwm = 1500.0 - 500.0 * self._stepper.rudder_left_deg / limit
@@ -1385,10 +1409,8 @@ class Vehicle:
                 14,
             )
         if msg_id == m.MAVLINK_MSG_ID_SYS_STATUS:
-            health = _SENSORS | (0 if self._prearm_failure() else _PREARM)
-            return m.MAVLink_sys_status_message(
-                _SENSORS | _PREARM, _SENSORS | _PREARM, health, 50, 12600, -1, -1, 0, 0, 0, 0, 0, 0
-            )
+            present, enabled, health = self._sys_status_bits()
+            return m.MAVLink_sys_status_message(present, enabled, health, 50, 12600, -1, -1, 0, 0, 0, 0, 0, 0)
         if msg_id == m.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW:
             return m.MAVLink_servo_output_raw_message(
                 int((now_s - self._boot_s) * 1e6) & 0xFFFFFFFF,
