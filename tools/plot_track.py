@@ -369,7 +369,7 @@ def plot(log: TrackLog, mission: list[Item], mission_source: str, wp_radius_m: f
                       textcoords="offset points", color="tab:red", fontsize=8)
     ax_x.axhline(0.0, color="0.3", lw=0.6)
     worst = "no data" if summary.worst_xtrack_m is None else f"worst {summary.worst_xtrack_m:.2f} m"
-    ax_x.set_title(f"NAV_CONTROLLER_OUTPUT cross-track error, AUTO shaded ({worst})", fontsize=10)
+    ax_x.set_title(f"cross-track error, AUTO shaded: {worst}", fontsize=10)
     ax_x.set_xlabel("simulated time (s)")
     ax_x.set_ylabel("xtrack_error (m, + right of the leg)")
     ax_x.grid(True, lw=0.4, alpha=0.6)
