@@ -113,6 +113,19 @@ _FTP_OPEN_OPCODES = frozenset({3, 4, 6, 11, 12})  # list, open read-only, create
 _NAV_PARAM_NAMES = frozenset({"WP_RADIUS", "LOIT_RADIUS", "MIS_DONE_BEHAVE", "FENCE_ENABLE", "FENCE_ACTION"})
 
 
+#: COMMAND_INT frames whose x/y are latitude/longitude * 1e7
+_GLOBAL_FRAMES = frozenset(
+    {
+        mavlink.MAV_FRAME_GLOBAL,
+        mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+        mavlink.MAV_FRAME_GLOBAL_INT,
+        mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+        mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+        mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+    }
+)
+
+
 def _finite(*values: float) -> bool:
     return all(isinstance(v, (int, float)) and math.isfinite(v) for v in values)
 
@@ -140,8 +153,15 @@ class _Command:
             self.p5, self.p6, self.p7 = float(msg.param5), float(msg.param6), float(msg.param7)
 
     def lat_lon_deg(self) -> tuple[float, float]:
-        """Latitude and longitude of a location command (COMMAND_INT carries them as degrees * 1e7)."""
+        """Latitude and longitude of a location command (COMMAND_INT carries them as degrees * 1e7).
+
+        A COMMAND_INT in a frame that is not global (LOCAL_NED, BODY_NED, ...) has no latitude and longitude:
+        NaN for both, so the command is DENIED, as ArduPilot's ``location_from_command_t`` refuses it
+        (its x/y would otherwise be read as a place a few metres from 0,0).
+        """
         if self.is_int:
+            if self.frame not in _GLOBAL_FRAMES:
+                return math.nan, math.nan
             return self.p5 / 1e7, self.p6 / 1e7
         return self.p5, self.p6
 
