@@ -324,7 +324,7 @@ def _track_ne(log: TrackLog, plane: LocalTangentPlane) -> tuple[np.ndarray, np.n
 
 
 def plot(log: TrackLog, mission: list[Item], mission_source: str, wp_radius_m: float, summary: Summary,
-         plane: LocalTangentPlane, home_ne: tuple[float, float], title: str):
+         plane: LocalTangentPlane, home_ne: tuple[float, float], title: str, zoom_m: float = 0.0):
     """The figure: track and route on the left (metres north/east of home), cross-track error on the right."""
     north, east = _track_ne(log, plane)
     fig, (ax, ax_x) = plt.subplots(1, 2, figsize=(11.0, 5.0), gridspec_kw={"width_ratios": [1.0, 1.15]})
@@ -353,9 +353,11 @@ def plot(log: TrackLog, mission: list[Item], mission_source: str, wp_radius_m: f
     ax.set_ylabel("north of home (m)")
     ax.set_title(title, fontsize=10)
     ax.grid(True, lw=0.4, alpha=0.6)
-    ax.legend(loc="best", fontsize=8)
+    ax.legend(loc="lower center", fontsize=8, bbox_to_anchor=(0.5, 0.08))
     circle_note = f"acceptance circles: WP_RADIUS {wp_radius_m:g} m"
     ax.text(0.01, 0.01, circle_note, transform=ax.transAxes, fontsize=8, color="tab:green")
+    if zoom_m > 0:
+        _zoom_on_worst(ax, log, north, east, points, zoom_m)
 
     if log.xtrack:
         tx = np.array([x[0] for x in log.xtrack])
@@ -375,6 +377,34 @@ def plot(log: TrackLog, mission: list[Item], mission_source: str, wp_radius_m: f
     ax_x.grid(True, lw=0.4, alpha=0.6)
     fig.tight_layout()
     return fig
+
+
+def _zoom_on_worst(ax, log: TrackLog, north: np.ndarray, east: np.ndarray, points: list,
+                   zoom_m: float) -> None:
+    """An inset ``2 * zoom_m`` wide around where the cross-track error in AUTO was worst."""
+    auto = [(abs(x), tx) for tx, x, a in log.xtrack if a]
+    if not auto:
+        return
+    _, t_worst = max(auto)
+    cn, ce = float(np.interp(t_worst, log.t_s, north)), float(np.interp(t_worst, log.t_s, east))
+    inset = ax.inset_axes([0.3, 0.5, 0.4, 0.4])
+    if len(points) > 1:
+        inset.plot([p[2] for p in points], [p[1] for p in points], "--", color="0.55", lw=1.0)
+    for patch in ax.patches:  # the acceptance circles, redrawn at the inset's scale
+        if isinstance(patch, Circle):
+            inset.add_patch(Circle(patch.center, patch.radius, fill=False, color="tab:green", lw=0.8))
+    inset.plot(east, north, "-", color="tab:blue", lw=1.2)
+    if log.reached:
+        times = np.array([tr for tr, _ in log.reached])
+        inset.plot(np.interp(times, log.t_s, east), np.interp(times, log.t_s, north), "x", color="tab:red",
+                   ms=8, mew=2)
+    inset.plot(ce, cn, "o", ms=10, mfc="none", mec="tab:purple")
+    inset.set_xlim(ce - zoom_m, ce + zoom_m)
+    inset.set_ylim(cn - zoom_m, cn + zoom_m)
+    inset.set_aspect("equal")
+    inset.tick_params(labelsize=7)
+    inset.set_title(f"worst cross-track error, {2 * zoom_m:g} m across", fontsize=8)
+    inset.grid(True, lw=0.4, alpha=0.6)
 
 
 def write_png_atomically(fig, path: Path) -> None:
@@ -407,8 +437,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--wp-radius", type=float, default=None, metavar="M",
                         help=f"acceptance radius to draw when the log has no WP_RADIUS "
                              f"(default {DEFAULT_WP_RADIUS_M:g}, the boat's default)")
+    parser.add_argument("--zoom", type=float, default=12.0, metavar="M",
+                        help="inset this many metres either side of the worst cross-track error (0: none)")
     args = parser.parse_args(argv)
     try:
+        if not 0 <= args.zoom < math.inf:
+            raise TrackError(f"--zoom must be >= 0 and finite, got {args.zoom!r}")
         if args.wp_radius is not None and not 0 < args.wp_radius < math.inf:
             raise TrackError(f"--wp-radius must be > 0 and finite, got {args.wp_radius!r}")
         output = args.output if args.output is not None else Path(args.tlog).with_suffix(".png")
@@ -441,7 +475,7 @@ def main(argv: list[str] | None = None) -> int:
     duration = float(log.t_s[-1] - log.t_s[0])
     title = (f"{Path(args.tlog).name}: {len(log.t_s)} positions over {duration:.0f} s, "
              f"reached {', '.join(map(str, summary.reached)) or 'none'}")
-    fig = plot(log, mission, source, wp_radius, summary, plane, home_ne, title)
+    fig = plot(log, mission, source, wp_radius, summary, plane, home_ne, title, args.zoom)
     try:
         write_png_atomically(fig, output)
     except OSError as exc:
