@@ -55,6 +55,10 @@ GUIDANCE_PERIOD_S = 0.02
 PARAM_BURST = 10
 PARAM_BURST_PERIOD_S = 0.005
 
+#: STATUSTEXT text field size; longer texts are sent in at most STATUSTEXT_MAX_CHUNKS chunks
+STATUSTEXT_CHARS = 50
+STATUSTEXT_MAX_CHUNKS = 4
+
 ARM_MAGIC_FORCE = 2989
 DISARM_MAGIC_FORCE = 21196
 
@@ -235,6 +239,7 @@ class Vehicle:
         self._rudder_cmd_left_deg = 0.0
         self._setpoint_wfn_deg = y1_0
         self._manual_rudder_left_deg = 0.0
+        self._statustext_id = 0  # id of the last chunked STATUSTEXT (1..65535)
         self._manual_pwm = 1500
         self._manual_until_s = -math.inf
         self._refresh_state(self._boot_s)
@@ -737,9 +742,8 @@ class Vehicle:
     def _on_param_set(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
         name = self._param_name(msg.param_id)
         if name not in params_mod.PARAM_INDEX:
-            out.append(
-                (link, self._statustext_msg(mavlink.MAV_SEVERITY_WARNING, f"Unknown parameter {name}"))
-            )
+            texts = self._statustext_msgs(mavlink.MAV_SEVERITY_WARNING, f"Unknown parameter {name}")
+            out.extend((link, m) for m in texts)
             return
         value = msg.param_value
         if params_mod.PARAM_SPECS[name].param_type == params_mod.REAL32:
@@ -758,9 +762,8 @@ class Vehicle:
             out.append((None, echo))
         else:
             out.append((link, echo))
-            out.append(
-                (None, self._statustext_msg(mavlink.MAV_SEVERITY_WARNING, f"{name} refused: {reason}"))
-            )
+            texts = self._statustext_msgs(mavlink.MAV_SEVERITY_WARNING, f"{name} refused: {reason}")
+            out.extend((None, m) for m in texts)
 
     # =====================================================================================================
     # incoming messages
@@ -1285,7 +1288,7 @@ class Vehicle:
         if self._param_queues:
             self._run_param_queues(now_s, out)
         for severity, text in self._mode.poll(now_s):
-            out.append((None, self._statustext_msg(severity, text)))
+            out.extend((None, m) for m in self._statustext_msgs(severity, text))
         if self._failsafe_deadline() <= now_s:
             self._trigger_failsafe(now_s)
         if self.mission is not None:
@@ -1319,12 +1322,29 @@ class Vehicle:
     # =====================================================================================================
     # telemetry
     # =====================================================================================================
-    def _statustext_msg(self, severity: int, text: str) -> Any:
-        return mavlink.MAVLink_statustext_message(severity, text.encode("ascii", errors="replace")[:50])
+    def _statustext_msgs(self, severity: int, text: str) -> list[Any]:
+        """STATUSTEXT for ``text``: one message up to 50 characters, else MAVLink 2 chunks.
+
+        A longer text (a parameter refusal listing the allowed values) goes as chunks sharing a non-zero
+        ``id`` with ``chunk_seq`` 0, 1, ..., the last shorter than 50 characters (an empty one if needed), as
+        the STATUSTEXT definition says; MAVProxy and QGroundControl join them. Cut at 50, the reason was lost.
+        """
+        raw = text.encode("ascii", errors="replace")
+        if len(raw) <= STATUSTEXT_CHARS:
+            return [mavlink.MAVLink_statustext_message(severity, raw)]
+        raw = raw[: STATUSTEXT_CHARS * STATUSTEXT_MAX_CHUNKS - 1]
+        self._statustext_id = self._statustext_id % 65535 + 1
+        chunks = [raw[i : i + STATUSTEXT_CHARS] for i in range(0, len(raw), STATUSTEXT_CHARS)]
+        if len(chunks[-1]) == STATUSTEXT_CHARS:
+            chunks.append(b"")
+        return [
+            mavlink.MAVLink_statustext_message(severity, chunk, self._statustext_id, seq)
+            for seq, chunk in enumerate(chunks)
+        ]
 
     def _statustext(self, severity: int, text: str) -> None:
         log.info("STATUSTEXT %s", text)
-        self._pending.append((None, self._statustext_msg(severity, text)))
+        self._pending.extend((None, m) for m in self._statustext_msgs(severity, text))
 
     def _time_boot_ms(self, now_s: float) -> int:
         return int((now_s - self._boot_s) * 1000.0) & 0xFFFFFFFF
