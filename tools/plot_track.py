@@ -46,7 +46,11 @@ ROVER_AUTO = 10
 MAV_TYPE_GCS = 6
 ARMED_FLAG = 128
 MISSION_ACCEPTED = 0
+CMD_NAV_WAYPOINT = 16
 CMD_NAV_RETURN_TO_LAUNCH = 20
+CMD_DO_JUMP = 177
+LOITER_COMMANDS = frozenset({17, 18, 19})
+DEFAULT_LOIT_RADIUS_M = 20.0  # the boat's LOIT_RADIUS default (mavsail.vehicle.params)
 #: NAV commands whose lat/lon is a place the boat sails to (waypoint, loiters)
 PLACE_COMMANDS = frozenset({16, 17, 18, 19})
 DEFAULT_WP_RADIUS_M = 2.0  # the boat's WP_RADIUS default (mavsail.vehicle.params)
@@ -65,6 +69,8 @@ class Item:
     lat_deg: float
     lon_deg: float
     accept_radius_m: float
+    loiter_radius_m: float = 0.0  # loiter items: |param3| (0 = LOIT_RADIUS)
+    hold_s: float = 0.0  # waypoints: param1, circled for this long
 
     @property
     def is_place(self) -> bool:
@@ -96,7 +102,11 @@ def _item_from_msg(msg) -> Item:
         lat, lon = msg.x / 1e7, msg.y / 1e7
     else:
         lat, lon = float(msg.x), float(msg.y)
-    return Item(int(msg.seq), int(msg.command), lat, lon, float(msg.param2) if msg.command == 16 else 0.0)
+    command = int(msg.command)
+    return Item(int(msg.seq), command, lat, lon,
+                accept_radius_m=float(msg.param2) if command == CMD_NAV_WAYPOINT else 0.0,
+                loiter_radius_m=abs(float(msg.param3)) if command in LOITER_COMMANDS else 0.0,
+                hold_s=float(msg.param1) if command == CMD_NAV_WAYPOINT else 0.0)
 
 
 def read_tlog(path: str | os.PathLike[str]) -> TrackLog:
@@ -263,6 +273,16 @@ def route_points(mission: list[Item], home_ne: tuple[float, float], plane: Local
     return points
 
 
+def is_plain_route(mission: list[Item]) -> bool:
+    """True when the boat sails the legs in order and nothing else (no loiter, hold, jump or RTL)."""
+    for item in mission[1:]:
+        if item.command in LOITER_COMMANDS or item.command in (CMD_DO_JUMP, CMD_NAV_RETURN_TO_LAUNCH):
+            return False
+        if item.command == CMD_NAV_WAYPOINT and item.hold_s > 0:
+            return False
+    return True
+
+
 def distance_to_route_m(north_m: np.ndarray, east_m: np.ndarray, points: list) -> np.ndarray:
     """Distance of each position from the nearest leg of the route (inf with no leg)."""
     best = np.full(north_m.shape, np.inf)
@@ -310,7 +330,7 @@ def summarise(log: TrackLog, mission: list[Item], plane: LocalTangentPlane, home
         worst, n, scope = None, 0, "no NAV_CONTROLLER_OUTPUT in the log"
     worst_route = None
     points = route_points(mission, home_ne, plane)
-    if len(points) > 1 and log.auto_spans:
+    if len(points) > 1 and log.auto_spans and is_plain_route(mission):
         mask = _in_spans(log.t_s, log.auto_spans)
         if mask.any():
             north, east = _track_ne(log, plane)
@@ -327,7 +347,11 @@ def plot(log: TrackLog, mission: list[Item], mission_source: str, wp_radius_m: f
          plane: LocalTangentPlane, home_ne: tuple[float, float], title: str, zoom_m: float = 0.0):
     """The figure: track and route on the left (metres north/east of home), cross-track error on the right."""
     north, east = _track_ne(log, plane)
-    fig, (ax, ax_x) = plt.subplots(1, 2, figsize=(11.0, 5.0), gridspec_kw={"width_ratios": [1.0, 1.15]})
+    fig = plt.figure(figsize=(11.0, 6.0))
+    grid = fig.add_gridspec(2, 2, width_ratios=[1.0, 1.0], height_ratios=[1.0, 1.0])
+    ax = fig.add_subplot(grid[:, 0])
+    ax_x = fig.add_subplot(grid[1, 1])
+    ax_zoom = fig.add_subplot(grid[0, 1])
     points = route_points(mission, home_ne, plane)
     if len(points) > 1:
         ax.plot([p[2] for p in points], [p[1] for p in points], "--", color="0.55", lw=1.0,
@@ -338,6 +362,9 @@ def plot(log: TrackLog, mission: list[Item], mission_source: str, wp_radius_m: f
         n, e = plane.to_ne(item.lat_deg, item.lon_deg)
         radius = item.accept_radius_m if item.accept_radius_m > 0 else wp_radius_m
         ax.add_patch(Circle((e, n), radius, fill=False, color="tab:green", lw=0.8))
+        if item.command in LOITER_COMMANDS:
+            loiter_m = item.loiter_radius_m if item.loiter_radius_m > 0 else DEFAULT_LOIT_RADIUS_M
+            ax.add_patch(Circle((e, n), loiter_m, fill=False, color="tab:green", lw=0.8, ls=":"))
         ax.plot(e, n, "o", ms=5, mfc="white", mec="tab:green")
         ax.annotate(str(item.seq), (e, n), textcoords="offset points", xytext=(6, 6), color="tab:green",
                     fontsize=10, fontweight="bold")
@@ -353,11 +380,13 @@ def plot(log: TrackLog, mission: list[Item], mission_source: str, wp_radius_m: f
     ax.set_ylabel("north of home (m)")
     ax.set_title(title, fontsize=10)
     ax.grid(True, lw=0.4, alpha=0.6)
-    ax.legend(loc="lower center", fontsize=8, bbox_to_anchor=(0.5, 0.08))
+    ax.legend(loc="best", fontsize=8)
     circle_note = f"acceptance circles: WP_RADIUS {wp_radius_m:g} m"
-    ax.text(0.01, 0.01, circle_note, transform=ax.transAxes, fontsize=8, color="tab:green")
+    ax.text(0.01, 0.99, circle_note, transform=ax.transAxes, fontsize=8, color="tab:green", va="top")
     if zoom_m > 0:
-        _zoom_on_worst(ax, log, north, east, points, zoom_m)
+        _zoom_on_worst(ax, ax_zoom, log, north, east, points, zoom_m)
+    else:
+        ax_zoom.set_axis_off()
 
     if log.xtrack:
         tx = np.array([x[0] for x in log.xtrack])
@@ -379,20 +408,21 @@ def plot(log: TrackLog, mission: list[Item], mission_source: str, wp_radius_m: f
     return fig
 
 
-def _zoom_on_worst(ax, log: TrackLog, north: np.ndarray, east: np.ndarray, points: list,
+def _zoom_on_worst(ax, inset, log: TrackLog, north: np.ndarray, east: np.ndarray, points: list,
                    zoom_m: float) -> None:
-    """An inset ``2 * zoom_m`` wide around where the cross-track error in AUTO was worst."""
+    """A close-up ``2 * zoom_m`` high around where the cross-track error in AUTO was worst."""
     auto = [(abs(x), tx) for tx, x, a in log.xtrack if a]
     if not auto:
+        inset.set_axis_off()
         return
     _, t_worst = max(auto)
     cn, ce = float(np.interp(t_worst, log.t_s, north)), float(np.interp(t_worst, log.t_s, east))
-    inset = ax.inset_axes([0.3, 0.5, 0.4, 0.4])
     if len(points) > 1:
         inset.plot([p[2] for p in points], [p[1] for p in points], "--", color="0.55", lw=1.0)
     for patch in ax.patches:  # the acceptance circles, redrawn at the inset's scale
         if isinstance(patch, Circle):
-            inset.add_patch(Circle(patch.center, patch.radius, fill=False, color="tab:green", lw=0.8))
+            inset.add_patch(Circle(patch.center, patch.radius, fill=False, color="tab:green", lw=0.8,
+                                   ls=patch.get_linestyle()))
     inset.plot(east, north, "-", color="tab:blue", lw=1.2)
     if log.reached:
         times = np.array([tr for tr, _ in log.reached])
@@ -401,9 +431,11 @@ def _zoom_on_worst(ax, log: TrackLog, north: np.ndarray, east: np.ndarray, point
     inset.plot(ce, cn, "o", ms=10, mfc="none", mec="tab:purple")
     inset.set_xlim(ce - zoom_m, ce + zoom_m)
     inset.set_ylim(cn - zoom_m, cn + zoom_m)
-    inset.set_aspect("equal")
-    inset.tick_params(labelsize=7)
-    inset.set_title(f"worst cross-track error, {2 * zoom_m:g} m across", fontsize=8)
+    inset.set_aspect("equal", adjustable="box")
+    inset.tick_params(labelsize=8)
+    inset.set_xlabel("east of home (m)", fontsize=8)
+    inset.set_ylabel("north (m)", fontsize=8)
+    inset.set_title(f"close-up where the cross-track error was worst (t = {t_worst:.0f} s)", fontsize=10)
     inset.grid(True, lw=0.4, alpha=0.6)
 
 
@@ -497,6 +529,8 @@ def main(argv: list[str] | None = None) -> int:
               f"(NAV_CONTROLLER_OUTPUT, {summary.xtrack_samples} samples, {summary.xtrack_scope})")
     if summary.worst_route_m is not None:
         print(f"worst distance of the track from the route's legs in AUTO: {summary.worst_route_m:.2f} m")
+    elif mission and not is_plain_route(mission):
+        print("distance from the route's legs: not computed (the route loiters, jumps or returns home)")
     print(f"wrote {output}")
     return 0
 
