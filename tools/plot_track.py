@@ -11,7 +11,8 @@ else mission item 0, else the first position), the mission (the last one the boa
 the last upload it accepted; ``--mission FILE`` overrides both), WP_RADIUS from PARAM_VALUE (else
 ``--wp-radius``), MISSION_ITEM_REACHED and NAV_CONTROLLER_OUTPUT. The PNG (written atomically) has the
 track in metres north/east of home with the legs, numbered waypoints, their acceptance circles and the
-points where each MISSION_ITEM_REACHED arrived; and the cross-track error against time, AUTO shaded.
+points where each MISSION_ITEM_REACHED arrived; a close-up where the cross-track error was worst
+(``--zoom M``); and the cross-track error against time, AUTO shaded.
 
 It prints the waypoints reached in order and the worst cross-track error while the boat was armed in AUTO
 (NAV_CONTROLLER_OUTPUT.xtrack_error, the navigator's own figure), with the worst distance of the logged
