@@ -37,7 +37,7 @@ class VehicleConfig:
         The paper's yaw model; default ``final_model("rudder")`` (eq. 19 as coded in appendix 5.2,
         the limit on the rudder angle). Its values are the starting values of the model parameters.
     seed : int or None
-        Seed of the controller-noise generator (eq. 17); the same seed and inputs give the same run.
+        Seed (>= 0) of the controller-noise generator (eq. 17); the same seed and inputs give the same run.
     physics_dt_s : float
         Fixed physics step (0.005 s = 200 Hz).
     initial_params : Mapping[str, float]
@@ -69,8 +69,11 @@ class VehicleConfig:
             raise ValueError("home must not be 0,0: ground stations read that position as 'no GPS fix'")
         if not 0.0 < self.physics_dt_s <= 0.05:
             raise ValueError(f"physics_dt_s must be in (0, 0.05] s, got {self.physics_dt_s!r}")
-        if self.seed is not None and (isinstance(self.seed, bool) or not isinstance(self.seed, int)):
-            raise ValueError(f"seed must be an integer or None, got {self.seed!r}")
+        if self.seed is not None and (
+            isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0
+        ):
+            # numpy's default_rng takes only non-negative seeds: refuse here, not deep in the constructor
+            raise ValueError(f"seed must be a non-negative integer or None, got {self.seed!r}")
         for part in ("boat", "env", "controller"):
             if not hasattr(self.model, part):
                 raise ValueError(f"model must be a mavsail.model.YawModel (no .{part})")
