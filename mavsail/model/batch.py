@@ -164,18 +164,7 @@ class BatchYawStepper:
         if self._kind == "common":
             self._plans = [self._plan_common(float(u[0]) - cf) for cf in (0.0, 0.5, 1.0)]
         elif self._kind == "per_boat":
-            self._plans_pb = [self._plan_per_boat(u - cf) for cf in (0.0, 0.5, 1.0)]
-            # the delay line twice over (slot j and j + size hold the same entry) so a read at slot
-            # base + size - m never wraps: its flat row is a constant plus base * n. Ring A holds what an
-            # interval needs from its start (y1, rate, right derivatives), ring B from its end (left ones).
-            self._ring_a = np.zeros((2 * size * n, 4))
-            self._ring_a[:, 0] = np.tile(y0, 2 * size)
-            self._ring_b = self._ring_a.copy()
-            self._gather_a = np.empty((n, 4))
-            self._gather_b = np.empty((n, 4))
-            self._block = np.empty((n, 4))
-            self._ry_pb = y0.copy()
-            self._rr_pb = np.zeros(n)
+            self._init_per_boat(u, y0)
         # constants of the law, in radians of rudder
         self._has_gd = bool(np.any(self._gd != 0.0))
         # a parameter equal for every boat is a Python float: one array fewer to stream through each op
@@ -197,6 +186,7 @@ class BatchYawStepper:
         self._buf = {name: np.empty(n) for name in names}
         self._nd = {name: np.empty(n) for name in ("e", "tmp", "ys", "rs", "acc_y", "acc_r", "kr")}
         self._t_law = np.empty(n)
+        self._t_sin = np.empty(n)
         self._t_lag = np.empty(n)
         self._t_err = np.empty(n)
 
@@ -212,22 +202,73 @@ class BatchYawStepper:
         return (-m, -m + 1, 2 * th3 - 3 * th2 + 1, (th3 - 2 * th2 + th) * dt,
                 -2 * th3 + 3 * th2, (th3 - th2) * dt)
 
-    def _plan_per_boat(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Flat row offsets (relative to slot ``base + size``) and Hermite weights ``(n, 4)`` per boat."""
+    def _init_per_boat(self, u: np.ndarray, y0: np.ndarray) -> None:
+        """Set up the delay line for a latency per boat: interpolated when written, gathered when read.
+
+        A boat's lag points for the stages at t + dt/2 and t + dt lie a fixed number of intervals back,
+        at a fixed position inside the interval (its latency is constant), so the cubic Hermite values
+        there are computed when the interval [t_k, t_k+1] is complete, at the end of step k, from the
+        contiguous state arrays (one ``einsum``), and stored as slot k of a ring of shape
+        ``(2 N, 4, n)``: rows y1 and rate at the half stage, y1 and rate at the end stage. Step j then
+        reads slot j - m_i of boat i with one ``np.take`` (the ring is held twice over so a read never
+        wraps; the offsets are precomputed). A step point (latency a multiple of dt/2) is the end of the
+        interval before it, weight 1, so it is read exactly, as ``YawStepper`` reads it.
+        """
+        n = self._n
+        # the weights as YawStepper's _lag_plan computes them (the same operations, so the same bits)
+        m = np.empty((2, n), dtype=np.intp)
+        w = np.empty((4, 2, n))  # [c, plan, boat] against (y1_a, f_right_a, y1_b, f_left_b)
+        for p, cf in enumerate((0.5, 1.0)):
+            m[p], w[:, p] = self._hermite_per_boat(u - cf)
+        _, w0 = self._hermite_per_boat(u, points_at_b=False)
+        slots = int(m.max()) + 1
+        self._slots = slots
+        self._w = w
+        row = 4 * n
+        cols = np.arange(n, dtype=np.intp)
+        self._off = np.stack([(slots - m[q // 2]) * row + q * n + cols for q in range(4)])
+        # staging of the interval being completed: [c, quantity (y1, rate), boat]
+        stage = np.zeros((4, 2, n))
+        stage[0, 0] = y0
+        stage[2, 0] = y0
+        ring = np.empty((2 * slots, 4, n))
+        # history (Eq. (18)): y1 = y0, rate = 0, both derivatives 0, in every slot
+        np.einsum("cpb,cqb->pqb", w, stage, out=ring[0].reshape(2, 2, n))
+        ring[1:] = ring[0]
+        self._ring = ring
+        self._ring4 = ring.reshape(2 * slots, 2, 2, n)
+        self._ring_flat = ring.reshape(-1)
+        self._stage = stage
+        self._lag_bufs = (np.empty((4, n)), np.empty((4, n)))
+        # the stage at t of the first step: y1 and rate at t - tau from the history, as YawStepper's plan 0
+        first = self._lag_bufs[1]
+        first[2] = y0 * w0[0] + 0.0 * w0[1] + y0 * w0[2] + 0.0 * w0[3]
+        first[3] = 0.0 * w0[0] + 0.0 * w0[1] + 0.0 * w0[2] + 0.0 * w0[3]
+        self._e2 = np.empty((2, n))
+        self._t2 = np.empty((2, n))
+        self._s2 = np.empty((2, n))
+        self._a2 = np.empty((2, n))
+        self._x2 = np.empty((2, n))
+
+    def _hermite_per_boat(self, u: np.ndarray, points_at_b: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """Intervals back ``m`` and Hermite weights ``(4, n)`` of the lag point ``u`` steps before t_k.
+
+        The same operations as ``stepper._lag_plan``; with ``points_at_b`` a step point ``u = j`` is
+        the right end of interval ``j + 1`` (weights 0, 0, 1, 0), else its left end (1, 0, 0, 0).
+        """
         nearest = np.round(u)
         is_point = np.abs(u - nearest) < _INT_TOL
-        m = np.where(is_point, nearest, np.ceil(u)).astype(np.int64)
-        th = np.where(is_point, 0.0, m - u)
-        th2, th3 = th * th, th * th * th
+        m = np.ceil(u)
+        th = m - u
+        th2 = th * th
+        th3 = th2 * th
         dt = self._dt
-        cols = np.arange(self._n, dtype=np.int64)
-        off_a = -m * self._n + cols
-        off_b = (-m + np.where(is_point, 0, 1)) * self._n + cols
-        wa, wfa = 2 * th3 - 3 * th2 + 1, (th3 - 2 * th2 + th) * dt
-        wb, wfb = -2 * th3 + 3 * th2, (th3 - th2) * dt
-        weights_a = np.stack([wa, wa, wfa, wfa], axis=1)  # against (y1, rate, fy_right, fr_right) at a
-        weights_b = np.stack([wb, wb, wfb, wfb], axis=1)  # against (y1, rate, fy_left, fr_left) at b
-        return off_a, off_b, weights_a, weights_b
+        w = np.stack([2.0 * th3 - 3.0 * th2 + 1.0, (th3 - 2.0 * th2 + th) * dt,
+                      -2.0 * th3 + 3.0 * th2, (th3 - th2) * dt])
+        point_w = np.array([0.0, 0.0, 1.0, 0.0] if points_at_b else [1.0, 0.0, 0.0, 0.0])
+        w[:, is_point] = point_w[:, None]
+        m = np.where(is_point, nearest + (1 if points_at_b else 0), m)
+        return m.astype(np.intp), w
 
     # ------------------------------------------------------------------ state
     @property
@@ -244,20 +285,26 @@ class BatchYawStepper:
     def y1_wfn_deg(self) -> np.ndarray:
         """Headings, degrees west of north (a copy)."""
         if self._kind == "per_boat":
-            return self._ry_pb.copy()
+            return self._stage[0, 0].copy()
         return self._ry[self._k % self._size].copy()
 
     @property
     def rate_wfn_deg_s(self) -> np.ndarray:
         """Yaw rates, deg/s (a copy)."""
         if self._kind == "per_boat":
-            return self._rr_pb.copy()
+            return self._stage[0, 1].copy()
         return self._rr[self._k % self._size].copy()
 
     # ------------------------------------------------------------------ the rudder law, in place
-    def _law_accel(self, err: np.ndarray, noise: np.ndarray | None, out: np.ndarray) -> np.ndarray:
-        """``accel * sin(R_a)`` for errors ``err`` (read only), Eq. (13)/(17) as in ``rudder_left_deg``."""
-        t = self._t_law
+    def _law_accel(
+        self, err: np.ndarray, noise: np.ndarray | None, out: np.ndarray, scratch: tuple | None = None
+    ) -> np.ndarray:
+        """``accel * sin(R_a)`` for errors ``err`` (read only), Eq. (13)/(17) as in ``rudder_left_deg``.
+
+        ``err`` is ``(n,)`` or ``(stages, n)`` (one call for several stages); ``scratch`` is two arrays
+        of its shape (default: the ``(n,)`` ones).
+        """
+        t, t2 = (self._t_law, self._t_sin) if scratch is None else scratch
         if self._mode == "paper":
             if noise is None:
                 # sign(e) * min(|e|, L) == clip(e, -L, L)
@@ -280,7 +327,7 @@ class BatchYawStepper:
             if self._mode == "rudder":
                 np.minimum(out, self._lim_rad, out=out)
                 np.maximum(out, self._neg_lim_rad, out=out)
-        _sin_inplace(out, t, self._sin_bound)
+        _sin_inplace(out, t, self._sin_bound, t2)
         np.multiply(out, self._accel, out=out)
         return out
 
@@ -326,20 +373,6 @@ class BatchYawStepper:
                 out += t
         return oy, orr
 
-    def _lag_gather(self, plan: tuple, base: int) -> tuple[np.ndarray, np.ndarray]:
-        """Lagged (y1, rate) with a latency per boat: one gather from each interleaved ring."""
-        off_a, off_b, weights_a, weights_b = plan
-        shift = (base + self._size) * self._n
-        ga = np.take(self._ring_a, off_a + shift, axis=0, out=self._gather_a)
-        gb = np.take(self._ring_b, off_b + shift, axis=0, out=self._gather_b)
-        ga *= weights_a
-        gb *= weights_b
-        ga += gb
-        # column by column: numpy is slow writing a 2-column sum through a transposed output
-        yl = np.add(ga[:, 0], ga[:, 2])
-        rl = np.add(ga[:, 1], ga[:, 3])
-        return yl, rl
-
     # ------------------------------------------------------------------ stepping
     def step(self, setpoint_wfn_deg: float | np.ndarray) -> None:
         """Advance every boat one ``dt_s`` toward its set point (scalar or one per boat)."""
@@ -354,8 +387,10 @@ class BatchYawStepper:
                 raise ParameterError(f"setpoint_wfn_deg must be finite, a scalar or shape ({self._n},)")
         if self._kind == "nodelay":
             self._step_nodelay(sp)
-        else:
+        elif self._kind == "common":
             self._step_history(sp)
+        else:
+            self._step_per_boat(sp)
 
     def run(self, setpoint_wfn_deg: float | np.ndarray, n_steps: int) -> None:
         """Take ``n_steps`` steps toward fixed set points."""
@@ -371,6 +406,7 @@ class BatchYawStepper:
         return out
 
     def _step_history(self, sp: float | np.ndarray) -> None:
+        """One latency for every boat: the lagged values are whole rows of the delay line."""
         dt = self._dt
         k = self._k
         size = self._size
@@ -379,23 +415,15 @@ class BatchYawStepper:
         buf = self._buf
         damp = self._damp
         t = k * dt
-        common = self._kind == "common"
-        if common:
-            ylh, rlh = self._lag_rows(self._plans[1], base, buf["ylh"], buf["rlh"])
-            yl1, rl1 = self._lag_rows(self._plans[2], base, buf["yl1"], buf["rl1"])
-        else:
-            ylh, rlh = self._lag_gather(self._plans_pb[1], base)
-            yl1, rl1 = self._lag_gather(self._plans_pb[2], base)
+        ylh, rlh = self._lag_rows(self._plans[1], base, buf["ylh"], buf["rlh"])
+        yl1, rl1 = self._lag_rows(self._plans[2], base, buf["yl1"], buf["rl1"])
         # the stage at t is the previous step's stage at t + dt (same lag point, same noise) when the set
         # point is unchanged (FSAL); recomputed otherwise
         cache = self._cache
         if cache is not None and (sp is self._cache_sp or (np.ndim(sp) == 0 and sp == self._cache_sp)):
             k1r, rl0 = cache
         else:
-            if common:
-                yl0, rl0 = self._lag_rows(self._plans[0], base, buf["yl0"], buf["rl0"])
-            else:
-                yl0, rl0 = self._lag_gather(self._plans_pb[0], base)
+            yl0, rl0 = self._lag_rows(self._plans[0], base, buf["yl0"], buf["rl0"])
             rl0 = rl0.copy()
             k1r = self._law_accel(self._error(sp, yl0, rl0, buf["e"]), self._noise_at(t), np.empty(self._n))
             if not self._sensor:
@@ -404,15 +432,9 @@ class BatchYawStepper:
         a1 = self._law_accel(self._error(sp, yl1, rl1, buf["e"]), self._noise_at(t + dt), buf["a1"])
         h6 = dt / 6.0
         tmp = buf["tmp"]
-        if common:
-            ry, rr, fyr, frr, fyl, frl = self._ry, self._rr, self._fyr, self._frr, self._fyl, self._frl
-            y, r = ry[base], rr[base]
-            y_new, r_new = ry[s1], rr[s1]
-        else:
-            y = self._ry_pb
-            r = self._rr_pb
-            y_new = buf["y_new"]
-            r_new = buf["r_new"]
+        ry, rr, fyr, frr, fyl, frl = self._ry, self._rr, self._fyr, self._frr, self._fyl, self._frl
+        y, r = ry[base], rr[base]
+        y_new, r_new = ry[s1], rr[s1]
         if self._sensor:
             # k1r held accel*sin(R_a0) only; the drag acts on the plant's own rate
             a0 = k1r
@@ -426,14 +448,16 @@ class BatchYawStepper:
             fy0, fr0 = r.copy(), k1r
             np.add(y, h6 * (r + 2.0 * (k2y + k3y) + k4y), out=y_new)
             np.add(r, h6 * (k1r + 2.0 * (k2r + k3r) + k4r), out=r_new)
-            fy1 = r_new
-            fr1 = a1 - damp * r_new
-            next_k1 = a1.copy()
+            fyr[base] = fy0
+            frr[base] = fr0
+            fyl[s1] = r_new
+            frl[s1] = a1 - damp * r_new
+            self._cache = (a1.copy(), rl1.copy())
         else:
             # appendix 5.2: f(1) = ylag(2), drag on ylag(2); the stages see lagged values only
             np.multiply(rl1, damp, out=tmp)
             # k4 is the left derivative at t + dt: written straight into the delay line's row
-            k4r = np.subtract(a1, tmp, out=self._frl[s1] if common else np.empty(self._n))
+            k4r = np.subtract(a1, tmp, out=frl[s1])
             np.multiply(rlh, damp, out=tmp)
             ah -= tmp  # = khr
             np.add(rl0, rl1, out=tmp)
@@ -446,41 +470,94 @@ class BatchYawStepper:
             tmp += ah
             tmp *= h6
             np.add(r, tmp, out=r_new)
-            fy0, fr0, fy1, fr1 = rl0, k1r, rl1, k4r
-            next_k1 = k4r
-        if common:
-            fyr[base] = fy0
-            frr[base] = fr0
-            fyl[s1] = fy1
-            if self._sensor:
-                frl[s1] = fr1
-                self._cache = (next_k1, rl1.copy())
-            else:
-                # k4 already sits in frl[s1]; rows of the delay line stay put for `size` steps, so the
-                # cache holds views of them
-                self._cache = (frl[s1], fyl[s1])
-            self._cache_sp = sp
-            self._k = k + 1
-            return
+            fyr[base] = rl0
+            frr[base] = k1r
+            fyl[s1] = rl1
+            # k4 already sits in frl[s1]; rows of the delay line stay put for `size` steps, so the
+            # cache holds views of them
+            self._cache = (frl[s1], fyl[s1])
+        self._cache_sp = sp
+        self._k = k + 1
+
+    def _step_per_boat(self, sp: float | np.ndarray) -> None:
+        """A latency per boat: lagged values gathered from the ring of interpolated values (one take)."""
+        dt = self._dt
+        k = self._k
+        n = self._n
+        slots = self._slots
+        s = k % slots
+        t = k * dt
+        damp = self._damp
+        st = self._stage  # [c, quantity, boat]: c = y_a, f_right_a, y_b, f_left_b of [t_k, t_k+1]
+        y, r = st[0, 0], st[0, 1]
+        lag = self._lag_bufs[k & 1]  # rows: y1, rate at t + dt/2 - tau; y1, rate at t + dt - tau
+        np.take(self._ring_flat[s * 4 * n:], self._off, out=lag, mode="clip")
+        if not (self._cache is not None
+                and (sp is self._cache_sp or (np.ndim(sp) == 0 and sp == self._cache_sp))):
+            # the stage at t sees the previous step's end-stage lag point; its law is recomputed
+            prev = self._lag_bufs[(k & 1) ^ 1]
+            e0 = self._error(sp, prev[2], prev[3], self._buf["e"])
+            a0 = self._law_accel(e0, self._noise_at(t), self._buf["tmp"])
+            rate0 = r if self._sensor else prev[3]
+            np.copyto(st[1, 0], rate0)
+            np.multiply(rate0, damp, out=self._buf["t4"])
+            np.subtract(a0, self._buf["t4"], out=st[1, 1])
+        # both later stages' laws in one pass over (2, n)
+        err = self._e2
+        np.subtract(sp, lag[0::2], out=err)
+        if self._has_gd:
+            np.multiply(lag[1::2], self._gd, out=self._t2)
+            err -= self._t2
+        xh = self._noise_at(t + 0.5 * dt)
+        x1 = self._noise_at(t + dt)
+        if xh is not None and xh is not x1:
+            self._x2[0] = xh
+            self._x2[1] = x1
+            xh = self._x2
+        acc = self._law_accel(err, xh, self._a2, (self._t2, self._s2))
+        ah, a1 = acc[0], acc[1]
+        rlh, rl1 = lag[1], lag[3]
+        h6 = dt / 6.0
+        if self._sensor:
+            k1r = st[1, 1]
+            k2y = r + 0.5 * dt * k1r
+            k2r = ah - damp * k2y
+            k3y = r + 0.5 * dt * k2r
+            k3r = ah - damp * k3y
+            k4y = r + dt * k3r
+            k4r = a1 - damp * k4y
+            np.add(y, h6 * (r + 2.0 * (k2y + k3y) + k4y), out=st[2, 0])
+            np.add(r, h6 * (k1r + 2.0 * (k2r + k3r) + k4r), out=st[2, 1])
+            np.copyto(st[3, 0], st[2, 1])
+            np.subtract(a1, damp * st[2, 1], out=st[3, 1])
         else:
-            n = self._n
-            blk = self._block
-            for row in (base, base + size):
-                ring = self._ring_a[row * n:(row + 1) * n]
-                ring[:, 2] = fy0
-                ring[:, 3] = fr0
-            blk[:, 0] = y_new
-            blk[:, 1] = r_new
-            blk[:, 2] = fy1
-            blk[:, 3] = fr1
-            for row in (s1, s1 + size):
-                self._ring_b[row * n:(row + 1) * n] = blk
-                ring = self._ring_a[row * n:(row + 1) * n]
-                ring[:, 0] = y_new  # column by column: a strided 2-column block copy is much slower
-                ring[:, 1] = r_new
-            self._ry_pb = y_new.copy()
-            self._rr_pb = r_new.copy()
-        self._cache = (next_k1, rl1.copy())
+            # appendix 5.2: f(1) = ylag(2), drag on ylag(2); YawStepper's order of operations
+            tmp = self._buf["tmp"]
+            rl0, k1r = st[1, 0], st[1, 1]
+            np.multiply(rl1, damp, out=tmp)
+            np.subtract(a1, tmp, out=st[3, 1])  # k4r, the left derivative at t + dt
+            np.multiply(rlh, damp, out=tmp)
+            ah -= tmp  # the half stage's rate slope
+            # y_new = y + h6 * (rl0 + 4 rlh + rl1)
+            np.multiply(rlh, 4.0, out=tmp)
+            tmp += rl0
+            tmp += rl1
+            tmp *= h6
+            np.add(y, tmp, out=st[2, 0])
+            # r_new = r + h6 * (k1r + 4 khr + k4r)
+            ah *= 4.0
+            ah += k1r
+            ah += st[3, 1]
+            ah *= h6
+            np.add(r, ah, out=st[2, 1])
+            np.copyto(st[3, 0], rl1)
+        # the interval [t_k, t_k+1] is complete: its lag values, into slot s of the ring (twice over)
+        np.einsum("cpb,cqb->pqb", self._w, st, out=self._ring4[s])
+        np.copyto(self._ring[s + slots], self._ring[s])
+        # the new state and its left derivative become the next interval's start (FSAL: the right
+        # derivative at t_k+1 is the left one while the set point holds)
+        np.copyto(st[0:2], st[2:4])
+        self._cache = True
         self._cache_sp = sp
         self._k = k + 1
 
@@ -531,12 +608,14 @@ class BatchYawStepper:
 _SIN_COEFFS = tuple((-1.0) ** j / math.factorial(2 * j + 1) for j in range(12))
 
 
-def _sin_inplace(x: np.ndarray, scratch: np.ndarray, bound: float | None = None) -> None:
+def _sin_inplace(
+    x: np.ndarray, scratch: np.ndarray, bound: float | None = None, acc: np.ndarray | None = None
+) -> None:
     """``x = sin(x)`` in place: an odd Taylor polynomial when |x| is small enough, else ``np.sin``.
 
     The degree is the smallest whose remainder bound |x|^(d+2)/(d+2)! is below 5e-16 |sin x| for the
     largest |x| present (or ``bound``, if the caller knows it), so the result equals ``np.sin`` to a few
-    ulp at a fraction of the cost.
+    ulp at a fraction of the cost. ``acc``, if given, is a second scratch array (no allocation).
     """
     if bound is None:
         xmax = max(float(x.max()), -float(x.min()))
@@ -553,7 +632,7 @@ def _sin_inplace(x: np.ndarray, scratch: np.ndarray, bound: float | None = None)
     coeffs = _SIN_COEFFS[: degree // 2 + 1]
     if len(coeffs) == 1:
         return
-    acc = scratch * coeffs[-1]
+    acc = np.multiply(scratch, coeffs[-1], out=acc)
     for c in reversed(coeffs[1:-1]):
         acc += c
         acc *= scratch
