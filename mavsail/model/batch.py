@@ -208,11 +208,12 @@ class BatchYawStepper:
         A boat's lag points for the stages at t + dt/2 and t + dt lie a fixed number of intervals back,
         at a fixed position inside the interval (its latency is constant), so the cubic Hermite values
         there are computed when the interval [t_k, t_k+1] is complete, at the end of step k, from the
-        contiguous state arrays (one ``einsum``), and stored as slot k of a ring of shape
-        ``(2 N, 4, n)``: rows y1 and rate at the half stage, y1 and rate at the end stage. Step j then
-        reads slot j - m_i of boat i with one ``np.take`` (the ring is held twice over so a read never
-        wraps; the offsets are precomputed). A step point (latency a multiple of dt/2) is the end of the
-        interval before it, weight 1, so it is read exactly, as ``YawStepper`` reads it.
+        contiguous state arrays (one ``einsum``), and stored as slot k of a ring of shape ``(N, 4, n)``:
+        rows y1 and rate at the half stage, y1 and rate at the end stage. Step j then reads slot
+        j - m_i of boat i with one ``np.take`` (``mode="wrap"``: the ring is written once, and its flat
+        offsets are precomputed, so a step adds one constant to them). A step point (latency a multiple
+        of dt/2) is the end of the interval before it, weight 1, so it is read exactly, as ``YawStepper``
+        reads it.
         """
         n = self._n
         # the weights as YawStepper's _lag_plan computes them (the same operations, so the same bits)
@@ -226,17 +227,18 @@ class BatchYawStepper:
         self._w = w
         row = 4 * n
         cols = np.arange(n, dtype=np.intp)
-        self._off = np.stack([(slots - m[q // 2]) * row + q * n + cols for q in range(4)])
+        self._off = np.stack([-m[q // 2] * row + q * n + cols for q in range(4)])
+        self._idx = np.empty_like(self._off)
         # staging of the interval being completed: [c, quantity (y1, rate), boat]
         stage = np.zeros((4, 2, n))
         stage[0, 0] = y0
         stage[2, 0] = y0
-        ring = np.empty((2 * slots, 4, n))
+        ring = np.empty((slots, 4, n))
         # history (Eq. (18)): y1 = y0, rate = 0, both derivatives 0, in every slot
         np.einsum("cpb,cqb->pqb", w, stage, out=ring[0].reshape(2, 2, n))
         ring[1:] = ring[0]
         self._ring = ring
-        self._ring4 = ring.reshape(2 * slots, 2, 2, n)
+        self._ring4 = ring.reshape(slots, 2, 2, n)
         self._ring_flat = ring.reshape(-1)
         self._stage = stage
         self._lag_bufs = (np.empty((4, n)), np.empty((4, n)))
@@ -491,7 +493,8 @@ class BatchYawStepper:
         st = self._stage  # [c, quantity, boat]: c = y_a, f_right_a, y_b, f_left_b of [t_k, t_k+1]
         y, r = st[0, 0], st[0, 1]
         lag = self._lag_bufs[k & 1]  # rows: y1, rate at t + dt/2 - tau; y1, rate at t + dt - tau
-        np.take(self._ring_flat[s * 4 * n:], self._off, out=lag, mode="clip")
+        np.add(self._off, s * 4 * n, out=self._idx)
+        np.take(self._ring_flat, self._idx, out=lag, mode="wrap")
         if not (self._cache is not None
                 and (sp is self._cache_sp or (np.ndim(sp) == 0 and sp == self._cache_sp))):
             # the stage at t sees the previous step's end-stage lag point; its law is recomputed
@@ -551,9 +554,8 @@ class BatchYawStepper:
             ah *= h6
             np.add(r, ah, out=st[2, 1])
             np.copyto(st[3, 0], rl1)
-        # the interval [t_k, t_k+1] is complete: its lag values, into slot s of the ring (twice over)
+        # the interval [t_k, t_k+1] is complete: its lag values, into slot s of the ring
         np.einsum("cpb,cqb->pqb", self._w, st, out=self._ring4[s])
-        np.copyto(self._ring[s + slots], self._ring[s])
         # the new state and its left derivative become the next interval's start (FSAL: the right
         # derivative at t_k+1 is the left one while the set point holds)
         np.copyto(st[0:2], st[2:4])
