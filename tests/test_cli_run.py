@@ -29,6 +29,8 @@ def _error_lines(stderr: str) -> list[str]:
     ["--home", "0,0"],
     ["--out", "udpout:10.1.2.3:14550"],
     ["--out", "udp:127.0.0.1:1"],
+    ["--seed", "-1"],
+    ["--signing-passphrase", ""],
 ])
 def test_bad_flag_exits_2_with_one_error_line(flags):
     result = run_cli(*flags)

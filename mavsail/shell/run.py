@@ -121,6 +121,16 @@ def _sysid_arg(text: str) -> int:
     return value
 
 
+def _seed_arg(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--seed must be an integer >= 0, got {text!r}") from None
+    if not value >= 0:
+        raise argparse.ArgumentTypeError(f"--seed must be >= 0, got {value}")
+    return value
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register the flags of ``mavsail run``."""
     parser.add_argument("--out", action="append", type=_out_arg, metavar="URL",
@@ -143,7 +153,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--signing-passphrase", default=None, metavar="TEXT",
                         help="sign MAVLink 2 with the key of TEXT (in MAVProxy: `signing key TEXT`) "
                              "and drop unsigned packets")
-    parser.add_argument("--seed", type=int, default=None,
+    parser.add_argument("--seed", type=_seed_arg, default=None,
                         help="random seed for the controller noise (default: the scenario's, else 0)")
     parser.add_argument("--log-level", default="INFO", type=str.upper,
                         choices=["DEBUG", "INFO", "WARNING", "ERROR"], help="logging level (default INFO)")
