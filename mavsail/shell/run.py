@@ -264,7 +264,7 @@ def build_boat(args: argparse.Namespace) -> tuple[Boat, list[str]]:
         initial_params = loaded.values
         for problem in loaded.problems:
             logger.warning("%s", problem)
-        notes.append(f"parameters: {len(initial_params)} loaded from {args.params}" if loaded.existed
+        notes.append(f"parameters: {len(initial_params)} read from {args.params}" if loaded.existed
                      else f"parameters: {args.params} does not exist yet; it will be created")
     if args.sysid is not None:
         initial_params = {**initial_params, "SYSID_THISMAV": float(args.sysid)}
