@@ -13,6 +13,8 @@ ArduPilot:
   is cancelled (``MAV_MISSION_OPERATION_CANCELLED``);
 - a refused, cancelled or abandoned upload leaves the previous list whole: items are buffered and the
   list is replaced only when the last item has arrived and the whole list has been checked;
+- partial write (``MISSION_WRITE_PARTIAL_LIST``, MAVProxy's ``wp param`` / ``wp changealt``): the items in
+  the range are requested and replace the stored ones, the rest of the list stays;
 - download: ``MISSION_REQUEST_LIST`` -> ``MISSION_COUNT``; ``MISSION_REQUEST_INT`` / ``MISSION_REQUEST``
   -> ``MISSION_ITEM_INT`` / ``MISSION_ITEM``; the ground station's final ``MISSION_ACK`` needs no answer.
 
@@ -414,10 +416,14 @@ class _Upload:
     last_receive_s: float
     last_request_s: float
     items: list[MissionItem] = field(default_factory=list)
+    #: first seq asked for: 0 for a whole upload, ``start_index`` of a MISSION_WRITE_PARTIAL_LIST
+    start: int = 0
+    #: a partial write replaces items ``start .. count - 1`` of the stored list, the rest stays
+    partial: bool = False
 
     @property
     def next_seq(self) -> int:
-        return len(self.items)
+        return self.start + len(self.items)
 
 
 @dataclass
@@ -741,15 +747,52 @@ class MissionManager:
         up.last_receive_s = now_s
         if up.next_seq < up.count:
             return [self._request(up, now_s)]
-        result = check_list(up.items, mission_type)
+        new_items = up.items
+        if up.partial:
+            new_items = list(self.items(mission_type))
+            new_items[up.start : up.count] = up.items
+        result = check_list(new_items, mission_type)
         if result != ACK:
             return self._refuse(up, result, "list")
         self._upload = None
-        self._commit(mission_type, up.items)
+        self._commit(mission_type, new_items)
         self._done = _Done(link, sysid, compid, mission_type, up.count, now_s)
         self.counters["uploads_completed"] += 1
-        logger.info("%s of %d items received from %d/%d", _TYPE_NAMES[mission_type], up.count, sysid, compid)
+        if up.partial:
+            logger.info("%s items %d..%d replaced by %d/%d", _TYPE_NAMES[mission_type], up.start,
+                        up.count - 1, sysid, compid)
+        else:
+            logger.info("%s of %d items received from %d/%d", _TYPE_NAMES[mission_type], up.count, sysid,
+                        compid)
         return [self._ack_to(link, sysid, compid, mission_type, ACK)]
+
+    def _handle_write_partial(self, msg: mavlink.MAVLink_message, now_s: float, link: int) -> list[Outgoing]:
+        """MISSION_WRITE_PARTIAL_LIST: replace items ``start_index .. end_index`` of a stored list.
+
+        MAVProxy edits a mission this way (``wp param``, ``wp changealt``, ``wp update FILE N``, moving a
+        point on the map). The vehicle requests those items as in an upload (re-requests, timeout, a refusal
+        keeps the list whole) and answers MISSION_ACK; ``end_index`` -1 means "to the last item". A range
+        outside the stored list is refused with MAV_MISSION_ERROR, as ArduPilot does.
+        """
+        mission_type = msg.mission_type
+        if mission_type not in MISSION_TYPES:
+            return [self._ack(msg, link, mission_type, mavlink.MAV_MISSION_UNSUPPORTED)]
+        sysid, compid = self._sender(msg)
+        up = self._upload
+        if up is not None and (up.link, up.sysid, up.compid) != (link, sysid, compid):
+            return [self._ack(msg, link, mission_type, mavlink.MAV_MISSION_DENIED)]
+        count = self.count(mission_type)
+        start, end = int(msg.start_index), int(msg.end_index)
+        if end == -1:
+            end = count - 1
+        if not 0 <= start <= end < count:
+            logger.info("partial %s write %d..%d from %d/%d refused: the list has %d items",
+                        _TYPE_NAMES[mission_type], msg.start_index, msg.end_index, sysid, compid, count)
+            return [self._ack(msg, link, mission_type, mavlink.MAV_MISSION_ERROR)]
+        self._done = None
+        self._upload = _Upload(link, sysid, compid, mission_type, end + 1, now_s, now_s, now_s,
+                               start=start, partial=True)
+        return [self._request(self._upload, now_s)]
 
     def _refuse(self, up: _Upload, result: int, what: str) -> list[Outgoing]:
         self._upload = None
@@ -884,6 +927,7 @@ class MissionManager:
         "MISSION_ACK": _handle_ack,
         "MISSION_CLEAR_ALL": _handle_clear_all,
         "MISSION_SET_CURRENT": _handle_set_current,
+        "MISSION_WRITE_PARTIAL_LIST": _handle_write_partial,
     }
 
 
