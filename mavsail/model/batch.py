@@ -10,7 +10,9 @@ same parameters to rounding error (``tests/test_model_batch.py``); only the nois
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -319,19 +321,19 @@ class BatchYawStepper:
                 np.copysign(t, err, out=out)
                 if not err.all():  # MATLAB's sign(0) = 0
                     out[err == 0.0] = 0.0
-            np.multiply(out, self._gp_rad, out=out)
+            src, gain = out, self._gp_rad
         else:
+            src = err
             if noise is not None:
-                np.add(err, noise, out=out)
-                np.multiply(out, self._gp_rad, out=out)
-            else:
-                np.multiply(err, self._gp_rad, out=out)
+                src = np.add(err, noise, out=out)
+            gain = self._gp_rad
             if self._mode == "rudder":
+                src = np.multiply(src, gain, out=out)
                 np.minimum(out, self._lim_rad, out=out)
                 np.maximum(out, self._neg_lim_rad, out=out)
-        _sin_inplace(out, t, self._sin_bound, t2)
-        np.multiply(out, self._accel, out=out)
-        return out
+                gain = 1.0
+        # the gain to radians and accel folded into the sine's polynomial: two passes fewer
+        return _scaled_sin(src, out, t, t2, gain, self._accel, self._sin_bound)
 
     def _noise_at(self, t: float) -> np.ndarray | None:
         if not self._has_noise:
@@ -608,38 +610,66 @@ class BatchYawStepper:
 
 
 _SIN_COEFFS = tuple((-1.0) ** j / math.factorial(2 * j + 1) for j in range(12))
+# the largest |x| for which the first j + 1 terms leave a remainder |x|^(2j+3)/(2j+3)! below 4e-16 |x|
+_SIN_LIMITS = tuple((4e-16 * math.factorial(2 * j + 3)) ** (1.0 / (2 * j + 2)) for j in range(12))
+
+
+@functools.lru_cache(maxsize=256)
+def _sin_coeffs(gain: float, scale: float, n_terms: int) -> tuple[float, ...]:
+    """Coefficients of ``scale * sin(gain * u)`` as ``u * sum_j C_j (u^2)^j``, ``n_terms`` of them."""
+    return tuple(c * gain ** (2 * j + 1) * scale for j, c in enumerate(_SIN_COEFFS[:n_terms]))
+
+
+def _scaled_sin(
+    u: np.ndarray,
+    out: np.ndarray,
+    scratch: np.ndarray,
+    acc: np.ndarray,
+    gain: float | np.ndarray,
+    scale: float | np.ndarray,
+    bound: float | None = None,
+) -> np.ndarray:
+    """``out = scale * sin(gain * u)``: an odd Taylor polynomial when |gain u| is small, else ``np.sin``.
+
+    The number of terms is the smallest whose remainder bound |x|^(d+2)/(d+2)! is below 4e-16 |x| for
+    the largest |x| = |gain u| present (or ``bound``, if the caller knows it from a clamp), so the
+    result equals ``scale * np.sin(gain * u)`` to a few ulp at a fraction of the cost. A scalar gain
+    and scale are folded into the coefficients (two passes fewer). ``u`` may be ``out``; ``scratch``
+    and ``acc`` are arrays of the same shape, distinct from both.
+    """
+    if isinstance(gain, np.ndarray):
+        u = np.multiply(u, gain, out=out)
+        gain = 1.0
+    s = np.multiply(u, u, out=scratch)
+    xmax = abs(gain) * math.sqrt(float(s.max())) if bound is None else bound
+    if not xmax <= 0.75:  # also NaN
+        np.multiply(u, gain, out=out)
+        np.sin(out, out=out)
+        out *= scale
+        return out
+    n_terms = bisect.bisect_left(_SIN_LIMITS, xmax) + 1
+    per_boat_scale = isinstance(scale, np.ndarray)
+    coeffs = _sin_coeffs(float(gain), 1.0 if per_boat_scale else float(scale), n_terms)
+    if n_terms == 1:
+        np.multiply(u, coeffs[0], out=out)
+    else:
+        # Horner in u^2
+        a = np.multiply(s, coeffs[-1], out=acc)
+        for c in reversed(coeffs[1:-1]):
+            a += c
+            a *= s
+        a += coeffs[0]
+        np.multiply(u, a, out=out)
+    if per_boat_scale:
+        out *= scale
+    return out
 
 
 def _sin_inplace(
     x: np.ndarray, scratch: np.ndarray, bound: float | None = None, acc: np.ndarray | None = None
 ) -> None:
-    """``x = sin(x)`` in place: an odd Taylor polynomial when |x| is small enough, else ``np.sin``.
-
-    The degree is the smallest whose remainder bound |x|^(d+2)/(d+2)! is below 5e-16 |sin x| for the
-    largest |x| present (or ``bound``, if the caller knows it), so the result equals ``np.sin`` to a few
-    ulp at a fraction of the cost. ``acc``, if given, is a second scratch array (no allocation).
-    """
-    if bound is None:
-        xmax = max(float(x.max()), -float(x.min()))
-    else:
-        xmax = bound  # known from the clamp
-    if not xmax <= 0.75:  # also NaN
-        np.sin(x, out=x)
-        return
-    degree = 1
-    while xmax ** (degree + 1) / math.factorial(degree + 2) > 4e-16:
-        degree += 2
-    # sin x = x * sum_j (-1)^j x^(2j) / (2j+1)!, Horner in x^2
-    np.multiply(x, x, out=scratch)
-    coeffs = _SIN_COEFFS[: degree // 2 + 1]
-    if len(coeffs) == 1:
-        return
-    acc = np.multiply(scratch, coeffs[-1], out=acc)
-    for c in reversed(coeffs[1:-1]):
-        acc += c
-        acc *= scratch
-    acc += 1.0
-    x *= acc
+    """``x = sin(x)`` in place (see :func:`_scaled_sin`)."""
+    _scaled_sin(x, x, scratch, np.empty_like(x) if acc is None else acc, 1.0, 1.0, bound)
 
 
 @dataclass(frozen=True)
