@@ -707,6 +707,12 @@ class Vehicle:
         )
 
     def _on_param_request_list(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
+        queued = self._param_queues.get(link)
+        if queued is not None:
+            # a repeat while the list is streaming restarts it at the same pace: a flood of requests
+            # cannot multiply the output (each used to send a burst at once, 11 PARAM_VALUE per request)
+            self._param_queues[link] = (0, queued[1])
+            return
         self._param_queues[link] = (0, now_s)
         self._run_param_queues(now_s, out)
 
