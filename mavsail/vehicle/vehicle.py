@@ -59,6 +59,9 @@ PARAM_BURST_PERIOD_S = 0.005
 STATUSTEXT_CHARS = 50
 STATUSTEXT_MAX_CHUNKS = 4
 
+#: the slowest HEARTBEAT a SET_MESSAGE_INTERVAL may ask for (the MAVLink heartbeat service's 1 Hz)
+HEARTBEAT_MAX_INTERVAL_US = 1_000_000
+
 ARM_MAGIC_FORCE = 2989
 DISARM_MAGIC_FORCE = 21196
 
@@ -1238,6 +1241,11 @@ class Vehicle:
             return _DENIED
         msg_id = int(c.p1)
         if not self.streams.is_streamable(msg_id):
+            return _DENIED
+        if msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT and (c.p2 == -1 or c.p2 > HEARTBEAT_MAX_INTERVAL_US):
+            # stream rates are per boat: a heartbeat stopped (or slowed past a GCS's link-lost timeout) by
+            # one client would make the boat vanish from every ground station on every link
+            self._statustext(mavlink.MAV_SEVERITY_WARNING, "HEARTBEAT interval must be <= 1 s")
             return _DENIED
         if c.p2 == -1:
             self.streams.set_interval(msg_id, math.inf, now_s)
