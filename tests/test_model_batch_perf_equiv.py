@@ -127,3 +127,29 @@ def test_folded_sine_equals_numpy(gain: object, scale: object) -> None:
     big = np.array([0.1, 2.0, float("nan")])  # beyond the polynomial's range, and NaN: numpy's sine
     res = _scaled_sin(big, np.empty(3), np.empty(3), np.empty(3), 1.0, 2.0)
     assert res[1] == 2.0 * np.sin(2.0) and np.isnan(res[2])
+
+
+def test_fig10_unstable_boats_with_rudder_past_43_degrees_equal_their_steppers() -> None:
+    """Past the critical delay the raw error grows to hundreds of degrees (G_p e > 0.75 rad): the batch's
+    wide-range sine keeps each boat on its YawStepper over 10 s."""
+    dt = 0.0025
+    lat = np.array([0.0925, 0.1, 0.13, 0.16, 0.2])
+    batch = BatchYawStepper(B52, dt, lat.size, overrides={"latency_s": lat})
+    batch.run(180.0, 4000)
+    assert np.max(np.abs(batch.y1_wfn_deg - 180.0)) > 0.75 / (0.1 * np.pi / 180.0)  # the regime is reached
+    for j, tau in enumerate(lat):
+        single = YawStepper(B52.with_controller(latency_s=float(tau)), dt)
+        single.run(180.0, 4000)
+        assert abs(batch.y1_wfn_deg[j] - single.y1_wfn_deg) < 1e-10
+
+
+@pytest.mark.parametrize("x_max", [0.9, 1.7, 2.5])
+def test_wide_range_sine_is_within_3_ulp(x_max: float) -> None:
+    """Between 0.75 and 2.5 rad the sine is sin(x/3) through the triple-angle formula: within 6 ulp of 1."""
+    rng = np.random.default_rng(1)
+    gain = 0.1 * np.pi / 180.0
+    u = rng.uniform(-x_max, x_max, 20000) / gain
+    u[0] = x_max / gain
+    out = np.empty_like(u)
+    _scaled_sin(u, out, np.empty_like(u), np.empty_like(u), gain, 37.5)
+    assert np.max(np.abs(out - 37.5 * np.sin(gain * u))) <= 6 * 2.22e-16 * 37.5

@@ -642,27 +642,46 @@ def _scaled_sin(
         gain = 1.0
     s = np.multiply(u, u, out=scratch)
     xmax = abs(gain) * math.sqrt(float(s.max())) if bound is None else bound
+    per_boat_scale = isinstance(scale, np.ndarray)
     if not xmax <= 0.75:  # also NaN
-        np.multiply(u, gain, out=out)
-        np.sin(out, out=out)
-        out *= scale
+        if xmax <= 2.5:
+            # sin x = s (3 - 4 s^2) with s = sin(x / 3): 2/3 of np.sin's cost, within 6 ulp of 1 up to 2.5
+            # (an unstable boat of a latency sweep turns its rudder well past 43 degrees)
+            coeffs = _sin_coeffs(float(gain) / 3.0, 1.0, bisect.bisect_left(_SIN_LIMITS, xmax / 3.0) + 1)
+            _odd_poly(u, s, out, acc, coeffs)
+            sc = 1.0 if per_boat_scale else float(scale)
+            np.multiply(out, out, out=scratch)
+            scratch *= -4.0 * sc
+            scratch += 3.0 * sc
+            out *= scratch
+            if per_boat_scale:
+                out *= scale
+        else:
+            np.multiply(u, gain, out=out)
+            np.sin(out, out=out)
+            out *= scale
         return out
     n_terms = bisect.bisect_left(_SIN_LIMITS, xmax) + 1
-    per_boat_scale = isinstance(scale, np.ndarray)
     coeffs = _sin_coeffs(float(gain), 1.0 if per_boat_scale else float(scale), n_terms)
-    if n_terms == 1:
-        np.multiply(u, coeffs[0], out=out)
-    else:
-        # Horner in u^2
-        a = np.multiply(s, coeffs[-1], out=acc)
-        for c in reversed(coeffs[1:-1]):
-            a += c
-            a *= s
-        a += coeffs[0]
-        np.multiply(u, a, out=out)
+    _odd_poly(u, s, out, acc, coeffs)
     if per_boat_scale:
         out *= scale
     return out
+
+
+def _odd_poly(
+    u: np.ndarray, s: np.ndarray, out: np.ndarray, acc: np.ndarray, coeffs: tuple[float, ...]
+) -> None:
+    """``out = u * sum_j coeffs[j] s^j`` (Horner in ``s = u^2``); ``u`` may be ``out``."""
+    if len(coeffs) == 1:
+        np.multiply(u, coeffs[0], out=out)
+        return
+    a = np.multiply(s, coeffs[-1], out=acc)
+    for c in reversed(coeffs[1:-1]):
+        a += c
+        a *= s
+    a += coeffs[0]
+    np.multiply(u, a, out=out)
 
 
 def _sin_inplace(
