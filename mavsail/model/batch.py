@@ -189,6 +189,8 @@ class BatchYawStepper:
         self._nd = {name: np.empty(n) for name in ("e", "tmp", "ys", "rs", "acc_y", "acc_r", "kr")}
         self._t_law = np.empty(n)
         self._t_sin = np.empty(n)
+        # the two later stages' errors, noise and laws as one (2, n) pass
+        self._e2, self._t2, self._s2, self._a2, self._x2 = np.empty((5, 2, n))
         self._t_lag = np.empty(n)
         self._t_err = np.empty(n)
 
@@ -248,11 +250,6 @@ class BatchYawStepper:
         first = self._lag_bufs[1]
         first[2] = y0 * w0[0] + 0.0 * w0[1] + y0 * w0[2] + 0.0 * w0[3]
         first[3] = 0.0 * w0[0] + 0.0 * w0[1] + 0.0 * w0[2] + 0.0 * w0[3]
-        self._e2 = np.empty((2, n))
-        self._t2 = np.empty((2, n))
-        self._s2 = np.empty((2, n))
-        self._a2 = np.empty((2, n))
-        self._x2 = np.empty((2, n))
 
     def _hermite_per_boat(self, u: np.ndarray, points_at_b: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Intervals back ``m`` and Hermite weights ``(4, n)`` of the lag point ``u`` steps before t_k.
@@ -409,6 +406,29 @@ class BatchYawStepper:
             out -= self._t_err
         return out
 
+    def _law_2stages(self, sp: float | np.ndarray, t: float, y_seen: object, rate_seen: object) -> np.ndarray:
+        """``accel * sin(R_a)`` at the stages t + dt/2 and t + dt in one ``(2, n)`` pass (rows 0 and 1).
+
+        ``y_seen`` and ``rate_seen`` are the lagged values of both stages: a ``(2, n)`` array or a pair.
+        """
+        err = self._e2
+        if isinstance(y_seen, np.ndarray):
+            np.subtract(sp, y_seen, out=err)
+            if self._has_gd:
+                np.multiply(rate_seen, self._gd, out=self._t2)
+                err -= self._t2
+        else:
+            for i in (0, 1):
+                self._error(sp, y_seen[i], rate_seen[i], err[i])  # type: ignore[index]
+        dt = self._dt
+        xh = self._noise_at(t + 0.5 * dt)
+        x1 = self._noise_at(t + dt)
+        if xh is not None and xh is not x1:  # a new draw between the two stages
+            self._x2[0] = xh
+            self._x2[1] = x1
+            xh = self._x2
+        return self._law_accel(err, xh, self._a2, (self._t2, self._s2))
+
     def _step_history(self, sp: float | np.ndarray) -> None:
         """One latency for every boat: the lagged values are whole rows of the delay line."""
         dt = self._dt
@@ -432,8 +452,8 @@ class BatchYawStepper:
             k1r = self._law_accel(self._error(sp, yl0, rl0, buf["e"]), self._noise_at(t), np.empty(self._n))
             if not self._sensor:
                 k1r -= damp * rl0
-        ah = self._law_accel(self._error(sp, ylh, rlh, buf["e"]), self._noise_at(t + 0.5 * dt), buf["ah"])
-        a1 = self._law_accel(self._error(sp, yl1, rl1, buf["e"]), self._noise_at(t + dt), buf["a1"])
+        acc = self._law_2stages(sp, t, (ylh, yl1), (rlh, rl1))
+        ah, a1 = acc[0], acc[1]
         h6 = dt / 6.0
         tmp = buf["tmp"]
         ry, rr, fyr, frr, fyl, frl = self._ry, self._rr, self._fyr, self._frr, self._fyl, self._frl
@@ -507,19 +527,7 @@ class BatchYawStepper:
             np.copyto(st[1, 0], rate0)
             np.multiply(rate0, damp, out=self._buf["t4"])
             np.subtract(a0, self._buf["t4"], out=st[1, 1])
-        # both later stages' laws in one pass over (2, n)
-        err = self._e2
-        np.subtract(sp, lag[0::2], out=err)
-        if self._has_gd:
-            np.multiply(lag[1::2], self._gd, out=self._t2)
-            err -= self._t2
-        xh = self._noise_at(t + 0.5 * dt)
-        x1 = self._noise_at(t + dt)
-        if xh is not None and xh is not x1:
-            self._x2[0] = xh
-            self._x2[1] = x1
-            xh = self._x2
-        acc = self._law_accel(err, xh, self._a2, (self._t2, self._s2))
+        acc = self._law_2stages(sp, t, lag[0::2], lag[1::2])
         ah, a1 = acc[0], acc[1]
         rlh, rl1 = lag[1], lag[3]
         h6 = dt / 6.0
