@@ -32,6 +32,9 @@ __all__ = [
 ]
 
 _DEG = math.pi / 180.0
+# rows of the per-boat path's stage array (each a (y1, rate) pair): the half-stage lagged rate and rate
+# slope, the right derivative at t_k, the left one at t_k+1, the state at t_k, the state at t_k+1
+_MID, _FA, _FB, _YA, _YB = range(5)
 _BOAT_FIELDS = tuple(f.name for f in dataclasses.fields(Boat))
 _ENV_FIELDS = ("wind_speed_m_s",)
 _CONTROLLER_FIELDS = ("gp", "gd", "limit_deg", "noise_std_deg", "latency_s")
@@ -228,18 +231,24 @@ class BatchYawStepper:
         _, w0 = self._hermite_per_boat(u, points_at_b=False)
         slots = int(m.max()) + 1
         self._slots = slots
-        self._w = w
+        # the ring's values from the stage rows (see _MID.._YB): Hermite weights against (f_a, f_b, y_a, y_b)
+        self._w4 = np.ascontiguousarray(w[[1, 3, 0, 2]])
+        # appendix 5.2 (f(1) = ylag(2)): y_b = y_a + h6 (f_a + 4 rate_mid + f_b) and the same for the rate
+        # with its slopes, so the interpolant is y_a plus three terms against (mid, f_a, f_b): 12 products
+        # per boat instead of 16 (wa + wb = 1 to rounding)
+        h6 = self._dt / 6.0
+        self._c3 = np.stack([4.0 * h6 * w[2], w[1] + h6 * w[2], w[3] + h6 * w[2]])
         row = 4 * n
         cols = np.arange(n, dtype=np.intp)
         self._off = np.stack([-m[q // 2] * row + q * n + cols for q in range(4)])
         self._idx = np.empty_like(self._off)
-        # staging of the interval being completed: [c, quantity (y1, rate), boat]
-        stage = np.zeros((4, 2, n))
-        stage[0, 0] = y0
-        stage[2, 0] = y0
+        # staging of the interval being completed: [row, quantity (y1, rate), boat], rows _MID.._YB
+        stage = np.zeros((5, 2, n))
+        stage[_YA, 0] = y0
+        stage[_YB, 0] = y0
         ring = np.empty((slots, 4, n))
         # history (Eq. (18)): y1 = y0, rate = 0, both derivatives 0, in every slot
-        np.einsum("cpb,cqb->pqb", w, stage, out=ring[0].reshape(2, 2, n))
+        np.einsum("cpb,cqb->pqb", self._w4, stage[_FA:], out=ring[0].reshape(2, 2, n))
         ring[1:] = ring[0]
         self._ring = ring
         self._ring4 = ring.reshape(slots, 2, 2, n)
@@ -286,14 +295,14 @@ class BatchYawStepper:
     def y1_wfn_deg(self) -> np.ndarray:
         """Headings, degrees west of north (a copy)."""
         if self._kind == "per_boat":
-            return self._stage[0, 0].copy()
+            return self._stage[_YA, 0].copy()
         return self._ry[self._k % self._size].copy()
 
     @property
     def rate_wfn_deg_s(self) -> np.ndarray:
         """Yaw rates, deg/s (a copy)."""
         if self._kind == "per_boat":
-            return self._stage[0, 1].copy()
+            return self._stage[_YA, 1].copy()
         return self._rr[self._k % self._size].copy()
 
     # ------------------------------------------------------------------ the rudder law, in place
@@ -512,8 +521,8 @@ class BatchYawStepper:
         s = k % slots
         t = k * dt
         damp = self._damp
-        st = self._stage  # [c, quantity, boat]: c = y_a, f_right_a, y_b, f_left_b of [t_k, t_k+1]
-        y, r = st[0, 0], st[0, 1]
+        st = self._stage  # [row, quantity, boat] of the interval [t_k, t_k+1], rows _MID.._YB
+        y, r = st[_YA, 0], st[_YA, 1]
         lag = self._lag_bufs[k & 1]  # rows: y1, rate at t + dt/2 - tau; y1, rate at t + dt - tau
         np.add(self._off, s * 4 * n, out=self._idx)
         np.take(self._ring_flat, self._idx, out=lag, mode="wrap")
@@ -524,51 +533,57 @@ class BatchYawStepper:
             e0 = self._error(sp, prev[2], prev[3], self._buf["e"])
             a0 = self._law_accel(e0, self._noise_at(t), self._buf["tmp"])
             rate0 = r if self._sensor else prev[3]
-            np.copyto(st[1, 0], rate0)
+            np.copyto(st[_FA, 0], rate0)
             np.multiply(rate0, damp, out=self._buf["t4"])
-            np.subtract(a0, self._buf["t4"], out=st[1, 1])
+            np.subtract(a0, self._buf["t4"], out=st[_FA, 1])
         acc = self._law_2stages(sp, t, lag[0::2], lag[1::2])
         ah, a1 = acc[0], acc[1]
         rlh, rl1 = lag[1], lag[3]
         h6 = dt / 6.0
         if self._sensor:
-            k1r = st[1, 1]
+            k1r = st[_FA, 1]
             k2y = r + 0.5 * dt * k1r
             k2r = ah - damp * k2y
             k3y = r + 0.5 * dt * k2r
             k3r = ah - damp * k3y
             k4y = r + dt * k3r
             k4r = a1 - damp * k4y
-            np.add(y, h6 * (r + 2.0 * (k2y + k3y) + k4y), out=st[2, 0])
-            np.add(r, h6 * (k1r + 2.0 * (k2r + k3r) + k4r), out=st[2, 1])
-            np.copyto(st[3, 0], st[2, 1])
-            np.subtract(a1, damp * st[2, 1], out=st[3, 1])
+            np.add(y, h6 * (r + 2.0 * (k2y + k3y) + k4y), out=st[_YB, 0])
+            np.add(r, h6 * (k1r + 2.0 * (k2r + k3r) + k4r), out=st[_YB, 1])
+            np.copyto(st[_FB, 0], st[_YB, 1])
+            np.subtract(a1, damp * st[_YB, 1], out=st[_FB, 1])
+            # the interval [t_k, t_k+1] is complete: its lag values, into slot s of the ring
+            np.einsum("cpb,cqb->pqb", self._w4, st[_FA:], out=self._ring4[s])
         else:
             # appendix 5.2: f(1) = ylag(2), drag on ylag(2); YawStepper's order of operations
             tmp = self._buf["tmp"]
-            rl0, k1r = st[1, 0], st[1, 1]
+            rl0, k1r = st[_FA, 0], st[_FA, 1]
             np.multiply(rl1, damp, out=tmp)
-            np.subtract(a1, tmp, out=st[3, 1])  # k4r, the left derivative at t + dt
+            np.subtract(a1, tmp, out=st[_FB, 1])  # k4r, the left derivative at t + dt
             np.multiply(rlh, damp, out=tmp)
-            ah -= tmp  # the half stage's rate slope
+            np.subtract(ah, tmp, out=st[_MID, 1])  # khr, the half stage's rate slope
+            np.copyto(st[_MID, 0], rlh)
+            np.copyto(st[_FB, 0], rl1)
             # y_new = y + h6 * (rl0 + 4 rlh + rl1)
             np.multiply(rlh, 4.0, out=tmp)
             tmp += rl0
             tmp += rl1
             tmp *= h6
-            np.add(y, tmp, out=st[2, 0])
+            np.add(y, tmp, out=st[_YB, 0])
             # r_new = r + h6 * (k1r + 4 khr + k4r)
-            ah *= 4.0
+            np.multiply(st[_MID, 1], 4.0, out=ah)
             ah += k1r
-            ah += st[3, 1]
+            ah += st[_FB, 1]
             ah *= h6
-            np.add(r, ah, out=st[2, 1])
-            np.copyto(st[3, 0], rl1)
-        # the interval [t_k, t_k+1] is complete: its lag values, into slot s of the ring
-        np.einsum("cpb,cqb->pqb", self._w, st, out=self._ring4[s])
+            np.add(r, ah, out=st[_YB, 1])
+            # the interval [t_k, t_k+1] is complete: its lag values, into slot s of the ring
+            ring_s = self._ring4[s]
+            np.einsum("jpb,jqb->pqb", self._c3, st[_MID:_YA], out=ring_s)
+            np.add(ring_s, st[_YA], out=ring_s)
         # the new state and its left derivative become the next interval's start (FSAL: the right
         # derivative at t_k+1 is the left one while the set point holds)
-        np.copyto(st[0:2], st[2:4])
+        np.copyto(st[_YA], st[_YB])
+        np.copyto(st[_FA], st[_FB])
         self._cache = True
         self._cache_sp = sp
         self._k = k + 1
