@@ -153,3 +153,22 @@ def test_wide_range_sine_is_within_3_ulp(x_max: float) -> None:
     out = np.empty_like(u)
     _scaled_sin(u, out, np.empty_like(u), np.empty_like(u), gain, 37.5)
     assert np.max(np.abs(out - 37.5 * np.sin(gain * u))) <= 6 * 2.22e-16 * 37.5
+
+
+@pytest.mark.parametrize("latencies", [[0.0031, 0.02, 0.047, 0.08], [0.05] * 4], ids=["per_boat", "common"])
+def test_set_point_array_changed_in_place_is_seen(latencies: list[float]) -> None:
+    """A caller who reuses one set-point array and changes it in place between steps gets the new set
+    point at every stage (the first stage's cached law must not outlive the values it was computed for)."""
+    lat = np.asarray(latencies)
+    model = B52.with_controller(gd=0.3)
+    batch = BatchYawStepper(model, DT, lat.size, overrides={"latency_s": lat})
+    singles = [YawStepper(model.with_controller(latency_s=float(tau)), DT) for tau in lat]
+    sp = np.full(lat.size, 180.0)
+    for k in range(900):
+        if k % 300 == 299:
+            sp[:] = sp - 60.0  # same object, new values
+        batch.step(sp)
+        for j, single in enumerate(singles):
+            single.step(float(sp[j]))
+    for j, single in enumerate(singles):
+        assert abs(batch.y1_wfn_deg[j] - single.y1_wfn_deg) < 1e-10

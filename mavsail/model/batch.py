@@ -184,8 +184,10 @@ class BatchYawStepper:
         # the largest |R_a| (radians) the clamp allows: the sine's polynomial degree needs no scan
         bound = {"paper": np.max(self._gp_rad * self._lim), "rudder": np.max(self._lim_rad)}.get(c.limit_mode)
         self._sin_bound = None if bound is None else float(bound)
-        self._cache: tuple[np.ndarray, np.ndarray] | None = None
+        self._cache: object = None
         self._cache_sp: object = None
+        self._impl = {"nodelay": self._step_nodelay, "common": self._step_history,
+                      "per_boat": self._step_per_boat}[self._kind]
         # scratch
         names = ("ylh", "rlh", "yl1", "rl1", "yl0", "rl0", "e", "ah", "a1", "tmp", "t4", "y_new", "r_new")
         self._buf = {name: np.empty(n) for name in names}
@@ -384,28 +386,39 @@ class BatchYawStepper:
         return oy, orr
 
     # ------------------------------------------------------------------ stepping
+    def _checked_setpoint(self, setpoint_wfn_deg: float | np.ndarray) -> float | np.ndarray:
+        """A finite float, or a finite ``(n,)`` float array of our own (a copy: callers may reuse theirs)."""
+        sp = setpoint_wfn_deg
+        if isinstance(sp, (int, float)) or np.ndim(sp) == 0:
+            if not math.isfinite(float(sp)):  # type: ignore[arg-type]
+                raise ParameterError(f"setpoint_wfn_deg must be finite, got {sp!r}")
+            return float(sp)  # type: ignore[arg-type]
+        arr = np.array(sp, dtype=float)
+        if arr.shape != (self._n,) or not np.all(np.isfinite(arr)):
+            raise ParameterError(f"setpoint_wfn_deg must be finite, a scalar or shape ({self._n},)")
+        return arr
+
+    def _same_setpoint(self, sp: float | np.ndarray) -> bool:
+        """Whether the FSAL stage of the last step still holds: the set point is the cached one."""
+        cached = self._cache_sp
+        if self._cache is None or cached is None:
+            return False
+        if sp is cached:
+            return True
+        if isinstance(sp, float):
+            return isinstance(cached, float) and sp == cached
+        return isinstance(cached, np.ndarray) and np.array_equal(sp, cached)
+
     def step(self, setpoint_wfn_deg: float | np.ndarray) -> None:
         """Advance every boat one ``dt_s`` toward its set point (scalar or one per boat)."""
-        sp = setpoint_wfn_deg
-        if np.ndim(sp) == 0:
-            if not math.isfinite(float(sp)):
-                raise ParameterError(f"setpoint_wfn_deg must be finite, got {sp!r}")
-            sp = float(sp)
-        else:
-            sp = np.asarray(sp, dtype=float)
-            if sp.shape != (self._n,) or not np.all(np.isfinite(sp)):
-                raise ParameterError(f"setpoint_wfn_deg must be finite, a scalar or shape ({self._n},)")
-        if self._kind == "nodelay":
-            self._step_nodelay(sp)
-        elif self._kind == "common":
-            self._step_history(sp)
-        else:
-            self._step_per_boat(sp)
+        self._impl(self._checked_setpoint(setpoint_wfn_deg))
 
     def run(self, setpoint_wfn_deg: float | np.ndarray, n_steps: int) -> None:
         """Take ``n_steps`` steps toward fixed set points."""
+        sp = self._checked_setpoint(setpoint_wfn_deg)
+        impl = self._impl
         for _ in range(n_steps):
-            self.step(setpoint_wfn_deg)
+            impl(sp)
 
     def _error(self, sp: float | np.ndarray, yl: np.ndarray, rl: np.ndarray, out: np.ndarray) -> np.ndarray:
         """``SP - y1_seen - gd * rate_seen`` into ``out``."""
@@ -453,7 +466,7 @@ class BatchYawStepper:
         # the stage at t is the previous step's stage at t + dt (same lag point, same noise) when the set
         # point is unchanged (FSAL); recomputed otherwise
         cache = self._cache
-        if cache is not None and (sp is self._cache_sp or (np.ndim(sp) == 0 and sp == self._cache_sp)):
+        if self._same_setpoint(sp):
             k1r, rl0 = cache
         else:
             yl0, rl0 = self._lag_rows(self._plans[0], base, buf["yl0"], buf["rl0"])
@@ -526,8 +539,7 @@ class BatchYawStepper:
         lag = self._lag_bufs[k & 1]  # rows: y1, rate at t + dt/2 - tau; y1, rate at t + dt - tau
         np.add(self._off, s * 4 * n, out=self._idx)
         np.take(self._ring_flat, self._idx, out=lag, mode="wrap")
-        if not (self._cache is not None
-                and (sp is self._cache_sp or (np.ndim(sp) == 0 and sp == self._cache_sp))):
+        if not self._same_setpoint(sp):
             # the stage at t sees the previous step's end-stage lag point; its law is recomputed
             prev = self._lag_bufs[(k & 1) ^ 1]
             e0 = self._error(sp, prev[2], prev[3], self._buf["e"])
