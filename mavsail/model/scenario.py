@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -69,7 +70,12 @@ MAX_STEPS = 50_000_000
 
 
 class ScenarioError(ValueError):
-    """A scenario file is unreadable or invalid; the message names the file and the field."""
+    """A scenario file is unreadable or invalid; the message names the file, the line and the field."""
+
+    def __init__(self, message: str, field: str = "") -> None:
+        super().__init__(message)
+        #: the dotted field the error is about (``controller.latency_s``, ``curve[1].label``), or ""
+        self.field = field
 
 
 @dataclass(frozen=True)
@@ -121,7 +127,58 @@ class Scenario:
 
 
 def _err(source: str, field: str, problem: str) -> ScenarioError:
-    return ScenarioError(f"{source}: {field}: {problem}")
+    return ScenarioError(f"{source}: {field}: {problem}", field)
+
+
+_HEADER = re.compile(r"^\s*(\[\[?)\s*([A-Za-z0-9_.-]+)\s*\]\]?\s*(#.*)?$")
+_KEY = re.compile(r"^\s*([A-Za-z0-9_-]+)\s*=")
+
+
+def _field_line(text: str, field: str) -> int | None:
+    """The 1-based line of ``field`` (``section.key``, ``curve[1].controller.gd``) in TOML ``text``.
+
+    Falls back to the line of the field's table when the key itself is not written (a missing field).
+    tomllib keeps no positions, so this re-reads the plain ``[table]`` / ``[[array]]`` / ``key =`` lines
+    the scenario format uses.
+    """
+    parts = [p for p in re.split(r"\.|(?=\[)", field) if p]
+    want = []
+    for part in parts:
+        m = re.fullmatch(r"\[(\d+)\]", part)
+        if m and want:
+            want[-1] = (want[-1][0], int(m.group(1)))
+        else:
+            want.append((part, None))
+    counts: dict[str, int] = {}
+    table: list[tuple[str, int | None]] = []
+    table_line: dict[tuple, int] = {}
+    for number, line in enumerate(text.splitlines(), start=1):
+        h = _HEADER.match(line)
+        if h:
+            names = h.group(2).split(".")
+            if h.group(1) == "[[":
+                key = h.group(2)
+                index = counts.get(key, -1) + 1
+                counts[key] = index
+                table = [(n, None) for n in names[:-1]] + [(names[-1], index)]
+            else:
+                table = [(n, None) for n in names]
+                # a [curve.controller] sub-table belongs to the latest [[curve]]
+                if names[0] in counts:
+                    table[0] = (names[0], counts[names[0]])
+            table_line.setdefault(tuple(table), number)
+            continue
+        k = _KEY.match(line)
+        if k:
+            path = table + [(k.group(1), None)]
+            if path == want:
+                return number
+            if path == want[: len(path)]:  # an inline table: controller = { gd = 0.3 }
+                table_line.setdefault(tuple(path), number)
+    for cut in range(len(want), 0, -1):
+        if tuple(want[:cut]) in table_line:
+            return table_line[tuple(want[:cut])]
+    return None
 
 
 def _number(source: str, field: str, value: Any, kind: type) -> float | int:
@@ -167,7 +224,10 @@ def _overrides(source: str, prefix: str, table: Any, base: YawModel) -> YawModel
         try:
             new_section = dataclasses.replace(current, **changes)
         except ParameterError as exc:
-            raise _err(source, f"{prefix}{section}", str(exc)) from None
+            # the message starts "Controller.latency_s must be ...": point at that key
+            m = re.match(r"\w+\.(\w+) ", str(exc))
+            where = f"{prefix}{section}.{m.group(1)}" if m and m.group(1) in changes else f"{prefix}{section}"
+            raise _err(source, where, str(exc)) from None
         model = dataclasses.replace(model, **{section: new_section})
     return model
 
@@ -326,7 +386,14 @@ def load_scenario(path: str | Path) -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{p}: not valid TOML: {exc}") from None
-    return parse_scenario(data, source=str(p), default_name=p.stem)
+    try:
+        return parse_scenario(data, source=str(p), default_name=p.stem)
+    except ScenarioError as exc:
+        line = _field_line(text, exc.field) if exc.field else None
+        if line is None:
+            raise
+        message = str(exc).replace(f"{p}: ", f"{p}:{line}: ", 1)
+        raise ScenarioError(message, exc.field) from None
 
 
 @dataclass(frozen=True)
