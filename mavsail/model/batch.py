@@ -3,9 +3,16 @@
 :class:`BatchYawStepper` runs the same fixed-step scheme as :class:`~mavsail.model.stepper.YawStepper`
 (RK4 whose stages share the lagged inputs, cubic Hermite delay line with left and right derivatives),
 one column per boat, with every per-step operation done in place on preallocated arrays. With one
-latency for all boats the delay line is read as whole rows (fast); with a latency per boat it is read by
-gathering (2-4x slower). A boat in the batch follows the same trajectory as a ``YawStepper`` with the
-same parameters to rounding error (``tests/test_model_batch.py``); only the noise draws differ in order.
+latency for all boats the delay line is read as whole rows. With a latency per boat (Eq. (18) swept, as
+for Figure 10) each boat's lag points sit a fixed number of steps back at fixed Hermite weights, so the
+lagged values are interpolated once, when their interval is complete (one ``einsum`` over contiguous
+arrays), into a ring that each step reads with one ``np.take`` from precomputed offsets (about 1.3x
+the cost of the one-latency path, where gathering the Hermite inputs cost 3-4x). The rudder's sine is an
+odd polynomial with the gain and the rudder's acceleration folded into its coefficients, through
+sin(x/3) and the triple-angle formula up to 2.5 rad, ``np.sin`` beyond. A boat in the batch follows
+the same trajectory as a ``YawStepper`` with the same parameters to rounding error, a few 1e-13 deg
+(``tests/test_model_batch.py``, ``tests/test_model_batch_perf_equiv.py``); only the noise draws
+differ in order.
 """
 
 from __future__ import annotations
