@@ -545,7 +545,7 @@ class BatchYawStepper:
         y, r = st[_YA, 0], st[_YA, 1]
         lag = self._lag_bufs[k & 1]  # rows: y1, rate at t + dt/2 - tau; y1, rate at t + dt - tau
         np.add(self._off, s * 4 * n, out=self._idx)
-        np.take(self._ring_flat, self._idx, out=lag, mode="wrap")
+        self._ring_flat.take(self._idx, out=lag, mode="wrap")
         if not self._same_setpoint(sp):
             # the stage at t sees the previous step's end-stage lag point; its law is recomputed
             prev = self._lag_bufs[(k & 1) ^ 1]
