@@ -77,17 +77,6 @@ def _batch_rate(model: YawModel, n_boats: int, n_steps: int, overrides: dict, re
     return best
 
 
-def _batch_cpu_s(model: YawModel, n_boats: int, n_steps: int, overrides: dict, repeats: int) -> float:
-    """Best-of-``repeats`` process CPU seconds of the run ``_batch_rate`` times (robust to other load)."""
-    best = math.inf
-    for r in range(repeats):
-        batch = BatchYawStepper(model, DT_S, n_boats, overrides=overrides, rng=np.random.default_rng(r))
-        t0 = time.process_time()
-        batch.run(180.0, n_steps)
-        best = min(best, time.process_time() - t0)
-    return best
-
-
 def _solve_ivp_ode_s(model: YawModel, t_end_s: float, rtol: float, n: int) -> float:
     t0 = time.perf_counter()
     for _ in range(n):
@@ -148,9 +137,6 @@ def bench_batch(n_boats: int, n_steps: int, repeats: int, n_ivp: int) -> dict[st
     el_lat = _batch_rate(delayed, n_boats, n_steps, {"latency_s": lat}, repeats)
     out["latency_sweep_Mboat_steps_s"] = n_boats * n_steps / el_lat / 1e6
     out["latency_sweep_per_scenario_s"] = el_lat / n_boats
-    # the same sweep timed in process CPU seconds: what other load on the machine takes away from wall time
-    cpu_lat = _batch_cpu_s(delayed, n_boats, n_steps, {"latency_s": lat}, repeats)
-    out["latency_sweep_cpu_Mboat_steps_s"] = n_boats * n_steps / cpu_lat / 1e6
     # solve_ivp, per scenario, same run
     pd = base.with_controller(gd=0.3)
     out["solve_ivp_ode_rtol1e-3_s"] = _solve_ivp_ode_s(pd, t_end_s, 1e-3, n_ivp)
@@ -205,8 +191,7 @@ def main(argv: list[str] | None = None) -> int:
     for key, label in (("gd_sweep_tau0.05_Mboat_steps_s", "G_d swept, tau 0.05 s (one latency)"),
                        ("final_model_gd_sweep_Mboat_steps_s", "G_d swept, final model (clamp, wind, noise)"),
                        ("gd_sweep_tau0_Mboat_steps_s", "G_d swept, no delay"),
-                       ("latency_sweep_Mboat_steps_s", "latency swept (a latency per boat)"),
-                       ("latency_sweep_cpu_Mboat_steps_s", "latency swept, per process CPU second")):
+                       ("latency_sweep_Mboat_steps_s", "latency swept (a latency per boat)")):
         print(f"   {label:44s} {batch[key]:6.1f} M boat-steps/s  {batch[key] / 20.0:5.2f}x target")
     print(f"   per scenario: batch {batch['gd_sweep_tau0_per_scenario_s'] * 1e6:.1f} us (no delay), "
           f"{batch['gd_sweep_tau0.05_per_scenario_s'] * 1e6:.1f} us (tau 0.05)")
