@@ -133,6 +133,35 @@ _GLOBAL_FRAMES = frozenset(
 )
 
 
+#: the fixed RK4 step stays stable on the linear yaw drag while damping * dt is below ~2.78; keep a margin
+MAX_DAMPING_TIMES_DT = 2.5
+
+
+def divergence_reason(model: Any, physics_dt_s: float) -> str | None:
+    """Why the yaw model would run away without bound at ``physics_dt_s``, or None when it stays bounded.
+
+    The rudder term of eq. (16)/(19) is bounded (``sind`` of the rudder angle), so the yaw rate stays bounded
+    exactly when the linear drag term ``-b * rate`` does (``b = model.damping_per_s``, water plus sail drag):
+
+    - with the drag on the *lagged* rate, as appendix 5.2 codes eq. (18) (``delay_mode="appendix"``),
+      ``d rate/dt = F - b * rate(t - tau)`` decays only while ``b * tau < pi/2`` (the classic delayed
+      negative feedback); beyond it the oscillation grows without limit;
+    - the fixed-step RK4 integrator needs ``b * dt`` below :data:`MAX_DAMPING_TIMES_DT`.
+
+    A parameter change that breaks either made the boat's yaw rate overflow float32 within a second (and the
+    telemetry encoder stop the live loop): such changes are refused instead. The paper's own scenarios have
+    ``b * tau`` below 0.4.
+    """
+    b = float(model.damping_per_s)
+    controller = model.controller
+    if not b * physics_dt_s < MAX_DAMPING_TIMES_DT:
+        return f"yaw drag {b:.3g}/s is too stiff for the {physics_dt_s * 1000:g} ms physics step"
+    tau = float(controller.latency_s)
+    if controller.delay_mode == "appendix" and not b * tau < math.pi / 2:
+        return f"the yaw would diverge: drag {b:.3g}/s x latency {tau:g} s >= pi/2"
+    return None
+
+
 def _finite(*values: float) -> bool:
     return all(isinstance(v, (int, float)) and math.isfinite(v) for v in values)
 
@@ -185,6 +214,7 @@ class Vehicle:
     """
 
     def __init__(self, config: VehicleConfig, now_s: float) -> None:
+        self._statustext_id = 0  # id of the last chunked STATUSTEXT (1..65535); start-up may send one
         from mavsail.model import YawStepper
 
         if not _finite(now_s):
@@ -242,7 +272,6 @@ class Vehicle:
         self._rudder_cmd_left_deg = 0.0
         self._setpoint_wfn_deg = y1_0
         self._manual_rudder_left_deg = 0.0
-        self._statustext_id = 0  # id of the last chunked STATUSTEXT (1..65535)
         self._manual_pwm = 1500
         self._manual_until_s = -math.inf
         self._refresh_state(self._boot_s)
@@ -580,7 +609,11 @@ class Vehicle:
         out = nav.update(t_s, self._pose())
         if out.speed_m_s is not None and out.speed_m_s != self._speed_m_s:
             if params_mod.PARAM_SPECS["CRUISE_SPEED"].check(out.speed_m_s) is None:
-                self._set_speed(out.speed_m_s)
+                reason = self._speed_divergence(out.speed_m_s)
+                if reason is None:
+                    self._set_speed(out.speed_m_s)
+                else:
+                    log.warning("mission speed %g m/s not applied: %s", out.speed_m_s, reason)
         if out.reached or out.current_seq is not None or out.statustexts or out.mode_request is not None:
             self._pending.extend(self.mission.event_messages(out, nav.mission_state))
             for _, text in out.statustexts:
@@ -633,6 +666,7 @@ class Vehicle:
         return model
 
     def _apply_initial_params(self, initial: Any) -> None:
+        model = self._model  # the model with the saved values accepted so far, checked as they accumulate
         for name, value in initial.items():
             spec = params_mod.PARAM_SPECS.get(name) if isinstance(name, str) else None
             if spec is None:
@@ -644,14 +678,18 @@ class Vehicle:
                 self.rejected_params.append((name, f"{value!r} is not a number"))
                 continue
             reason = spec.check(fvalue)
+            trial = model
             if reason is None and spec.model_path is not None:
                 try:
-                    params_mod.model_with(self._model, spec, fvalue)
+                    trial = params_mod.model_with(model, spec, fvalue)
                 except (AttributeError, TypeError, ValueError) as exc:
                     reason = str(exc)
+                else:
+                    reason = divergence_reason(trial, self._dt_s)
             if reason is not None:
                 self.rejected_params.append((name, reason))
                 continue
+            model = trial
             self._set_raw(name, fvalue)
         for name, reason in self.rejected_params:
             log.warning("saved parameter %s refused: %s", name, reason)
@@ -675,6 +713,13 @@ class Vehicle:
                 new_model = params_mod.model_with(self._model, spec, value)
             except (AttributeError, TypeError, ValueError) as exc:
                 return str(exc)
+            if name == "CRUISE_SPEED":
+                check_model = new_model
+            else:  # the live speed (DO_CHANGE_SPEED) may differ from CRUISE_SPEED: check what will run
+                check_model = self._model_at_speed(new_model, self._speed_m_s)
+            reason = divergence_reason(check_model, self._dt_s)
+            if reason is not None:
+                return reason
         self._set_raw(name, value)
         self.params_version += 1
         if new_model is not None:
@@ -1131,6 +1176,10 @@ class Vehicle:
             return _DENIED
         if c.p2 > 0 and params_mod.PARAM_SPECS["CRUISE_SPEED"].check(c.p2) is not None:
             return _DENIED
+        reason = self._speed_divergence(c.p2) if c.p2 > 0 else None
+        if reason is not None:
+            self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Speed {c.p2:g} refused: {reason}")
+            return _DENIED
         guided = self._guided()
         if guided is None:
             return _FAILED
@@ -1143,15 +1192,21 @@ class Vehicle:
         self._next_guidance_step = self._steps
         return _ACCEPTED
 
-    def _set_speed(self, speed_m_s: float) -> None:
+    @staticmethod
+    def _model_at_speed(model: Any, speed_m_s: float) -> Any:
         import dataclasses
 
+        if model.boat.speed_m_s == speed_m_s:
+            return model
+        return dataclasses.replace(model, boat=dataclasses.replace(model.boat, speed_m_s=float(speed_m_s)))
+
+    def _speed_divergence(self, speed_m_s: float) -> str | None:
+        """Why sailing at ``speed_m_s`` would make the yaw model diverge (drag grows with speed), or None."""
+        return divergence_reason(self._model_at_speed(self._model, float(speed_m_s)), self._dt_s)
+
+    def _set_speed(self, speed_m_s: float) -> None:
         self._speed_m_s = float(speed_m_s)
-        self._set_model(
-            dataclasses.replace(
-                self._model, boat=dataclasses.replace(self._model.boat, speed_m_s=float(speed_m_s))
-            )
-        )
+        self._set_model(self._model_at_speed(self._model, float(speed_m_s)))
 
     def _cmd_do_change_speed(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
         if not _finite(c.p2):
@@ -1160,6 +1215,10 @@ class Vehicle:
             return _ACCEPTED
         speed = self._param("CRUISE_SPEED") if c.p2 == -2.0 else c.p2
         if params_mod.PARAM_SPECS["CRUISE_SPEED"].check(speed) is not None:
+            return _DENIED
+        reason = self._speed_divergence(speed)
+        if reason is not None:
+            self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Speed {speed:g} refused: {reason}")
             return _DENIED
         self._set_speed(speed)
         return _ACCEPTED
