@@ -122,3 +122,12 @@ def test_the_live_boat_survives_the_param_set_that_used_to_kill_it():
         _, err = boat.communicate(timeout=10)
         gcs.close()
     assert boat.returncode == 0, err
+
+
+def test_a_model_that_would_diverge_cannot_build_a_vehicle_config():
+    from mavsail.model import final_model
+
+    model = final_model("rudder").with_controller(latency_s=1.0)
+    with pytest.raises(ValueError, match="diverge"):
+        VehicleConfig(model=model)
+    VehicleConfig(model=final_model("rudder").with_controller(latency_s=0.1))  # stable: accepted

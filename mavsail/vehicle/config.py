@@ -77,6 +77,11 @@ class VehicleConfig:
         for part in ("boat", "env", "controller"):
             if not hasattr(self.model, part):
                 raise ValueError(f"model must be a mavsail.model.YawModel (no .{part})")
+        from mavsail.vehicle.vehicle import divergence_reason  # here: vehicle.py imports this module
+
+        reason = divergence_reason(self.model, self.physics_dt_s)
+        if reason is not None:  # the live boat would spin up until its telemetry overflows
+            raise ValueError(f"model cannot run live: {reason}")
         if not isinstance(self.initial_params, Mapping):
             raise ValueError("initial_params must be a mapping of parameter name to value")
         object.__setattr__(self, "initial_params", MappingProxyType(dict(self.initial_params)))
