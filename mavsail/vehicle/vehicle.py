@@ -359,6 +359,7 @@ class Vehicle:
             mavlink.MAV_CMD_MISSION_START: self._cmd_mission_start,
             mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: self._cmd_set_mission_current,
             mavlink.MAV_CMD_DO_FENCE_ENABLE: self._cmd_fence_enable,
+            mavlink.MAV_CMD_DO_SET_SAFETY_SWITCH_STATE: self._cmd_safety_switch,
         }
 
     # =====================================================================================================
@@ -841,7 +842,13 @@ class Vehicle:
             self._clear_failsafe()
 
     def _on_set_mode(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
-        if not int(msg.base_mode) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+        if int(msg.base_mode) == mavlink.MAV_MODE_FLAG_DECODE_POSITION_SAFETY:
+            # ArduPilot's safety-switch form of SET_MODE (MAVProxy's `arm safetyoff` / `arm safetyon`):
+            # custom_mode 0 = safety off, 1 = safety on
+            state = {0: mavlink.SAFETY_SWITCH_STATE_DANGEROUS, 1: mavlink.SAFETY_SWITCH_STATE_SAFE}
+            number = int(msg.custom_mode)
+            result = self._safety_switch(state[number]) if number in state else _DENIED
+        elif not int(msg.base_mode) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
             result = _DENIED
         else:
             result = self._change_mode(int(msg.custom_mode), now_s)
@@ -1331,6 +1338,24 @@ class Vehicle:
         if number not in self._modes:
             return _UNSUPPORTED
         return self._change_mode(number, now_s)
+
+    def _cmd_safety_switch(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
+        states = (mavlink.SAFETY_SWITCH_STATE_SAFE, mavlink.SAFETY_SWITCH_STATE_DANGEROUS)
+        if not _finite(c.p1) or c.p1 not in states:
+            return _DENIED
+        return self._safety_switch(int(c.p1))
+
+    def _safety_switch(self, state: int) -> int:
+        """The boat has no safety switch: its outputs are always live (ArduPilot with no switch fitted).
+
+        "Safety off" is therefore already true (ACCEPTED, nothing changes); "safety on" cannot be done
+        (FAILED, with a STATUSTEXT saying to disarm instead), not UNSUPPORTED/DENIED for a request ArduPilot
+        knows.
+        """
+        if state == mavlink.SAFETY_SWITCH_STATE_DANGEROUS:
+            return _ACCEPTED
+        self._statustext(mavlink.MAV_SEVERITY_WARNING, "No safety switch: disarm to centre the rudder")
+        return _FAILED
 
     def _cmd_fence_enable(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
         if not _finite(c.p1) or c.p1 not in (0.0, 1.0):
