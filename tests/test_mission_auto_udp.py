@@ -21,7 +21,7 @@ pytestmark = pytest.mark.udp
 
 M = mavutil.mavlink
 MISSIONS = Path(__file__).resolve().parent.parent / "sim" / "missions"
-HOME = (50.7850, -1.2850)
+HOME = (50.7800, -1.2700)
 PLANE = LocalTangentPlane(*HOME)
 ROVER_AUTO, ROVER_GUIDED, ROVER_HOLD = 10, 15, 4
 SPEEDUP = 40

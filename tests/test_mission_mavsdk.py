@@ -34,7 +34,7 @@ def test_mavsdk_mission_raw_round_trip(gcs, mavsail_run) -> None:
     try:
         sdk.add_any_connection(f"udpin://127.0.0.1:{port}")
         boat = mavsail_run(
-            "--out", f"udpout:127.0.0.1:{port}", "--out", gcs.out_url, "--home", "50.7850,-1.2850,0,0"
+            "--out", f"udpout:127.0.0.1:{port}", "--out", gcs.out_url, "--home", "50.7800,-1.2700,0,0"
         )
         system = sdk.first_autopilot(15.0)
         assert system is not None, "MAVSDK found no autopilot"
@@ -49,7 +49,7 @@ def test_mavsdk_mission_raw_round_trip(gcs, mavsail_run) -> None:
         for a, b in zip(items[1:], got[1:], strict=True):
             assert (b.seq, b.command, b.x, b.y) == (a.seq, a.command, a.x, a.y)
         # seq 0 is the boat's home, whatever was uploaded there
-        assert (got[0].x, got[0].y) == (507_850_000, -12_850_000)
+        assert (got[0].x, got[0].y) == (507_800_000, -12_700_000)
 
         gcs.wait_heartbeat()
         # MAVSDK waits for MISSION_CURRENT(3) without a timeout of its own: run it where a hang cannot stop us
@@ -85,7 +85,7 @@ def test_mavsdk_mission_raw_round_trip(gcs, mavsail_run) -> None:
 
 
 def test_mavsdk_goto_location_brings_the_boat_there(gcs, mavsail_run) -> None:
-    plane = LocalTangentPlane(50.7850, -1.2850)
+    plane = LocalTangentPlane(50.7800, -1.2700)
     port = _free_udp_port()
     sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
     try:
@@ -96,7 +96,7 @@ def test_mavsdk_goto_location_brings_the_boat_there(gcs, mavsail_run) -> None:
             "--out",
             gcs.out_url,
             "--home",
-            "50.7850,-1.2850,0,0",
+            "50.7800,-1.2700,0,0",
             "--speedup",
             "20",
         )

@@ -18,7 +18,7 @@ from mavsail.vehicle.mission import (
 )
 
 M = mavlink
-HOME = (50.7850, -1.2850, 0.0)
+HOME = (50.7800, -1.2700, 0.0)
 
 
 class Wire:

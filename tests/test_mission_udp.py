@@ -112,7 +112,7 @@ def same_places(sent: list, got: list, skip_home: bool) -> None:
 
 
 def test_square_fence_and_rally_upload_and_download_over_udp(gcs, mavsail_run) -> None:
-    boat = mavsail_run("--out", gcs.out_url, "--home", "50.7850,-1.2850,0,0")
+    boat = mavsail_run("--out", gcs.out_url, "--home", "50.7800,-1.2700,0,0")
     gcs.wait_heartbeat()
     for name, mission_type in (
         ("square.waypoints", 0),
@@ -127,7 +127,7 @@ def test_square_fence_and_rally_upload_and_download_over_udp(gcs, mavsail_run) -
         same_places(items, got, skip_home=mission_type == 0)
     # home is seq 0, as ArduPilot: the --home position
     home = download(gcs, 0)[0]
-    assert (home.x, home.y) == (507_850_000, -12_850_000)
+    assert (home.x, home.y) == (507_800_000, -12_700_000)
     # a refused upload (an unsupported command) keeps the square
     bad = load_items("square.waypoints", 0)
     bad[2].command = M.MAV_CMD_NAV_TAKEOFF
@@ -142,7 +142,7 @@ def test_square_fence_and_rally_upload_and_download_over_udp(gcs, mavsail_run) -
 
 
 def test_set_current_while_disarmed_is_answered_with_mission_current(gcs, mavsail_run) -> None:
-    boat = mavsail_run("--out", gcs.out_url, "--home", "50.7850,-1.2850,0,0")
+    boat = mavsail_run("--out", gcs.out_url, "--home", "50.7800,-1.2700,0,0")
     gcs.wait_heartbeat()
     assert upload(gcs, load_items("square.waypoints", 0), 0) == M.MAV_MISSION_ACCEPTED
     gcs.mav.mission_set_current_send(gcs.target_system, 1, 3)
@@ -236,7 +236,7 @@ def test_mavproxy_wp_load_wp_list_and_auto(tmp_path, gcs, mavsail_run) -> None:
             "--out",
             gcs.out_url,
             "--home",
-            "50.7850,-1.2850,0,0",
+            "50.7800,-1.2700,0,0",
             "--speedup",
             "20",
         )

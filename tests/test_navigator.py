@@ -32,7 +32,7 @@ from mavsail.vehicle.navigator import (
 )
 
 M = mavlink
-HOME = (50.7850, -1.2850)
+HOME = (50.7800, -1.2700)
 PLANE = LocalTangentPlane(*HOME)
 MISSIONS = Path(__file__).resolve().parent.parent / "sim" / "missions"
 

@@ -51,7 +51,7 @@ def test_square_sailed_with_sail_mission_then_plotted_from_the_tlog(tmp_path, ma
                              "--timeout", "40"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             cwd=REPO, stdin=subprocess.DEVNULL, env={**os.environ, "PYTHONUNBUFFERED": "1"})
     try:
-        boat = mavsail_run("--out", f"udpout:127.0.0.1:{port}", "--home", "50.7850,-1.2850,0,0",
+        boat = mavsail_run("--out", f"udpout:127.0.0.1:{port}", "--home", "50.7800,-1.2700,0,0",
                            "--speedup", str(SPEEDUP), "--tlog", str(tlog))
         out, err = sail.communicate(timeout=60)
     finally:
@@ -108,7 +108,7 @@ def test_plot_track_refuses_bad_input_with_one_line_and_exit_2(tmp_path, case: s
     if case == "empty":
         path.write_bytes(b"")
     elif case == "text":
-        path.write_text("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t50.785\t-1.285\t0\t1\n")
+        path.write_text("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t50.78\t-1.27\t0\t1\n")
     elif case == "random":
         path.write_bytes(bytes((i * 97 + 13) % 251 for i in range(4000)))
     elif case == "no boat":

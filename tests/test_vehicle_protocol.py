@@ -8,6 +8,7 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from mavsail.vehicle import Vehicle, VehicleConfig
+from mavsail.vehicle.config import DEFAULT_HOME_LAT_DEG
 from mavsail.vehicle.harness import LockstepGcs
 
 T0 = 1000.0
@@ -285,7 +286,7 @@ def test_set_home_to_current_location_moves_home():
     home = [m for m in out if m.get_type() == "HOME_POSITION"][0]
     lat, lon = vehicle.lat_lon_deg
     assert abs(home.latitude - lat * 1e7) < 2 and abs(home.longitude - lon * 1e7) < 2
-    assert home.latitude > int(50.785 * 1e7) + 5000  # > 50 m north of the old home
+    assert home.latitude > int(DEFAULT_HOME_LAT_DEG * 1e7) + 5000  # > 50 m north of the old home
 
 
 def test_messages_for_another_system_or_component_are_ignored():

@@ -49,7 +49,7 @@ from mavsail.vehicle.harness import LockstepGcs  # noqa: E402
 
 M = mavlink2
 CLK_TCK = os.sysconf("SC_CLK_TCK")
-HOME = (50.7850, -1.2850)
+HOME = (50.7800, -1.2700)
 ROVER_AUTO, ROVER_GUIDED = 10, 15
 
 

@@ -38,13 +38,13 @@ from mavsail.shell.paramfile import (
     save_params_file,
 )
 from mavsail.shell.tlog import TlogWriter
+from mavsail.vehicle.config import DEFAULT_HOME_LAT_DEG, DEFAULT_HOME_LON_DEG
 
 logger = logging.getLogger("mavsail.run")
 
 DEFAULT_OUT = "udpout:127.0.0.1:14550"
-# Open water in the central Solent, east of Cowes and clear of the Bramble Bank (which dries at low
-# springs and lies at about 50.787 N, 1.293 W); heading east there is ~10 km of water towards Spithead.
-DEFAULT_HOME = (50.7800, -1.2700, 0.0, 90.0)
+# the library's default home (mavsail.vehicle.config); heading east, ~10 km of open water towards Spithead
+DEFAULT_HOME = (DEFAULT_HOME_LAT_DEG, DEFAULT_HOME_LON_DEG, 0.0, 90.0)
 _DEFAULT_HOME_TEXT = ",".join(f"{v:g}" for v in DEFAULT_HOME)
 EXIT_USAGE = 2
 

@@ -10,9 +10,10 @@ from typing import Any
 
 from mavsail import geo
 
-#: default home: open water in the Solent, north of Cowes (Isle of Wight)
-DEFAULT_HOME_LAT_DEG = 50.7850
-DEFAULT_HOME_LON_DEG = -1.2850
+#: default home: open water in the central Solent, east of Cowes and clear of the Bramble Bank (which
+#: dries at low springs, about 50.787 N, 1.293 W); heading east there is ~10 km of water towards Spithead.
+DEFAULT_HOME_LAT_DEG = 50.7800
+DEFAULT_HOME_LON_DEG = -1.2700
 
 
 def _default_model() -> Any:
