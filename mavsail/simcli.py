@@ -8,9 +8,7 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
-import tempfile
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -18,6 +16,7 @@ from typing import TextIO
 
 import numpy as np
 
+from mavsail.atomicfile import atomic_write
 from mavsail.model.scenario import ScenarioError, ScenarioRun, SweepRun, load_scenario, run_scenario
 
 __all__ = ["ProgressBar", "add_arguments", "main", "plot_curves", "plot_sweep", "write_csv", "write_outputs"]
@@ -53,19 +52,9 @@ class ProgressBar:
 
 
 def _atomic_write(path: Path, write) -> None:  # type: ignore[no-untyped-def]
-    """Write via a temporary file in the same directory, then ``os.replace`` it into place."""
+    """Write ``path`` atomically (creating its directory), via :func:`mavsail.atomicfile.atomic_write`."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            write(fh)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    atomic_write(path, write)
 
 
 def write_csv(path: str | Path, columns: Mapping[str, Sequence[float] | np.ndarray]) -> Path:

@@ -22,13 +22,13 @@ import math
 import os
 import platform
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from mavsail.atomicfile import atomic_write_text
 from mavsail.model import (
     BatchYawStepper,
     Controller,
@@ -216,10 +216,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"   total {crit['total_time_s']:.2f} s   {2.0 / crit['total_time_s']:.2f}x within target")
     if args.json:
         path = Path(args.json)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent if str(path.parent) else ".")
-        with os.fdopen(fd, "w") as fh:
-            json.dump({"single_us_per_step": single, "batch": batch, "critical_delay": crit}, fh, indent=2)
-        os.replace(tmp, path)
+        report = {"single_us_per_step": single, "batch": batch, "critical_delay": crit}
+        atomic_write_text(path, json.dumps(report, indent=2) + "\n")
     return 0
 
 

@@ -26,7 +26,6 @@ import argparse
 import math
 import os
 import sys
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -40,6 +39,7 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 from pymavlink import mavutil, mavwp  # noqa: E402
 
+from mavsail.atomicfile import atomic_write  # noqa: E402
 from mavsail.geo import LocalTangentPlane  # noqa: E402
 
 EXIT_USAGE = 2
@@ -442,22 +442,7 @@ def _zoom_on_worst(ax, inset, log: TrackLog, north: np.ndarray, east: np.ndarray
 
 def write_png_atomically(fig, path: Path) -> None:
     """Save ``fig`` as PNG next to ``path`` and rename it into place, so ``path`` is never half written."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            fig.savefig(f, format="png", dpi=90)
-            f.flush()
-            os.fsync(f.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; a plot is an ordinary file
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=90))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -13,14 +13,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
+from mavsail.atomicfile import atomic_write_text
 from mavsail.model import (
     Controller,
     Environment,
@@ -85,13 +84,6 @@ def _fmt(x: float | None, unit: str = "", nd: int = 3) -> str:
     if x is None or (isinstance(x, float) and math.isnan(x)):
         return "never"
     return f"{x:.{nd}f}{unit}"
-
-
-def _atomic_text(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    with os.fdopen(fd, "w", encoding="utf-8") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -247,8 +239,9 @@ def main(argv: list[str] | None = None) -> int:
         "figures": figures,
         "runtime_s": round(time.monotonic() - started, 2),
     }
-    _atomic_text(out / "summary.json", json.dumps(summary, indent=2, allow_nan=False, default=float) + "\n")
-    _atomic_text(out / "summary.md", _summary_md(summary))
+    summary_json = json.dumps(summary, indent=2, allow_nan=False, default=float) + "\n"
+    atomic_write_text(out / "summary.json", summary_json)
+    atomic_write_text(out / "summary.md", _summary_md(summary))
     if not args.quiet:
         print(f"wrote {len(names)} figures, summary.json and summary.md to {out}", file=sys.stderr)
     return 0
