@@ -57,6 +57,18 @@ class SpeedupClock:
         """Simulated seconds now."""
         return self._sim_origin_s + (self._wall_s() - self._wall_origin_s) * self.speedup
 
+    def restart(self, start_s: float) -> None:
+        """Make simulated time ``start_s`` now: the loop calls this as it starts, at the boats' time.
+
+        Wall time spent between building the clock and running the loop (building the boat, logging)
+        would otherwise count as simulated time already due: at ``--speedup 1e9`` a millisecond of it
+        is a million simulated seconds.
+        """
+        if not abs(start_s) < float("inf"):
+            raise ValueError(f"start_s must be finite, got {start_s!r}")
+        self._wall_origin_s = self._wall_s()
+        self._sim_origin_s = float(start_s)
+
     def wall_timeout_s(self, deadline_s: float) -> float:
         """Wall seconds until simulated ``deadline_s``; 0 when it has passed."""
         return max(0.0, (deadline_s - self.now_s()) / self.speedup)

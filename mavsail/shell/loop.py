@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import ctypes
 import logging
+import math
 import select
 import socket
 import sys
@@ -199,12 +200,18 @@ class LiveLoop:
         a 2 s stall without losing time.
     report_interval_wall_s
         How often the achieved speedup is measured (and a warning logged if it falls short).
+    start_s
+        The simulated time the boats were built at (``Vehicle(config, start_s)``); default the clock's
+        time now. :meth:`run` restarts a clock that can (``SpeedupClock.restart``) at this time, and the
+        first iteration is bounded like every other, so time that passed before the loop started is
+        never stepped through in one go.
     """
 
     def __init__(self, boats: Sequence[Boat], clock: Clock, *, max_catchup_wall_s: float = 0.25,
                  min_catchup_sim_s: float = 2.0, max_catchup_sim_s: float = 10.0,
                  report_interval_wall_s: float = 5.0,
-                 wall_s: Callable[[], float] = time.monotonic, max_wait_wall_s: float = 1.0) -> None:
+                 wall_s: Callable[[], float] = time.monotonic, max_wait_wall_s: float = 1.0,
+                 start_s: float | None = None) -> None:
         if not boats:
             raise ValueError("the loop needs at least one boat")
         self.boats = list(boats)
@@ -221,7 +228,11 @@ class LiveLoop:
         self._wake_r.setblocking(False)
         self._wake_w.setblocking(False)
         self._stopping = False
-        self._now_s = clock.now_s()
+        self._now_s = clock.now_s() if start_s is None else float(start_s)
+        if not abs(self._now_s) < float("inf"):
+            raise ValueError(f"start_s must be finite, got {start_s!r}")
+        self._start_wall_s = wall_s()
+        self._start_sim_s = self._now_s
         self._report_wall_s = wall_s()
         self._report_sim_s = self._now_s
         self._report_slipped_s = getattr(clock, "slipped_s", 0.0)
@@ -333,11 +344,31 @@ class LiveLoop:
     def run(self) -> None:
         """Iterate until :meth:`stop`; then save files, publish tlogs and close links."""
         lower_timer_slack()
+        restart = getattr(self.clock, "restart", None)
+        if restart is not None:
+            restart(self._now_s)
+        self._start_wall_s = self._report_wall_s = self._last_flush_wall_s = self._wall_s()
+        self._start_sim_s = self._report_sim_s = self._now_s
+        self._report_slipped_s = getattr(self.clock, "slipped_s", 0.0)
         try:
             while not self._stopping:
                 self.run_once()
         finally:
+            self._report_overall()
             self.close()
+
+    def _report_overall(self) -> None:
+        """Say once at the end whether the requested speedup was sustained (runs shorter than a report)."""
+        if self.stats.slips == 0:
+            return
+        elapsed_wall_s = self._wall_s() - self._start_wall_s
+        requested = getattr(self.clock, "speedup", 1.0)
+        if not elapsed_wall_s > 0 or not math.isfinite(requested):
+            return
+        achieved = (self._now_s - self._start_sim_s) / elapsed_wall_s
+        if achieved < 0.95 * requested:
+            logger.warning("cannot sustain --speedup %g on this machine: achieved %.1fx over the whole "
+                           "run (%.0f s)", requested, achieved, elapsed_wall_s)
 
     def close(self) -> None:
         """Close every boat (files saved, tlogs published, links closed) and the wake-up pair."""

@@ -349,7 +349,7 @@ def main(args: argparse.Namespace) -> int:
             signal.signal(sig, handler)
         print(f"mavsail run: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    loop = LiveLoop([boat], SpeedupClock(args.speedup))
+    loop = LiveLoop([boat], SpeedupClock(args.speedup), start_s=0.0)  # Vehicle(config, 0.0)
     if stop_requested:
         loop.stop()
     for line in lines:
