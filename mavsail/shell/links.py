@@ -134,6 +134,7 @@ class LinkCounters:
     tx_bytes: int = 0
     tx_no_peer: int = 0
     tx_errors: int = 0
+    tx_unencodable: int = 0
     by_type: dict[str, int] = field(default_factory=dict)
 
 
@@ -184,6 +185,7 @@ class Link:
         self.inbound_filter: DatagramFilter = _identity
         self._codec = _new_codec(src_system)
         self._signing_key: bytes | None = None
+        self._unencodable_logged: set[str] = set()
 
     @property
     def signing_key(self) -> bytes | None:
@@ -214,8 +216,23 @@ class Link:
         raise NotImplementedError
 
     def send(self, msg: mavlink2.MAVLink_message) -> bytes:
-        """Pack ``msg`` as MAVLink 2 with this link's next sequence number and send it; return the bytes."""
-        data = msg.pack(self._codec)
+        """Pack ``msg`` as MAVLink 2 with this link's next sequence number and send it; return the bytes.
+
+        A message that cannot be packed (a field out of its wire type's range, NaN in an integer field,
+        a wrong type) is dropped and counted in ``counters.tx_unencodable``; the first failure of each
+        message type is logged. Nothing is sent and ``b""`` is returned, so one bad value never stops
+        the loop.
+        """
+        try:
+            data = msg.pack(self._codec)
+        except Exception as exc:  # struct.error, TypeError, OverflowError...: whatever pack raises
+            self.counters.tx_unencodable += 1
+            name = msg.get_type()
+            if name not in self._unencodable_logged:
+                self._unencodable_logged.add(name)
+                logger.error("link %d: cannot encode %s (%s: %s); dropped (later %s failures are counted, "
+                             "not logged)", self.number, name, type(exc).__name__, exc, name)
+            return b""
         self._codec.seq = (self._codec.seq + 1) % 256
         self.counters.tx_messages += 1
         for datagram in self.outbound_filter(data):
