@@ -72,7 +72,13 @@ def test_signal_stops_cleanly_and_the_tlog_is_readable(tmp_path, gcs, mavsail_ru
     gcs.wait_heartbeat()
     gcs.param_read("SYSID_THISMAV")  # something the GCS sent, so the log has both directions
     assert gcs.recv("ATTITUDE", condition=lambda m: m.time_boot_ms > 2000) is not None
-    assert not tlog.exists()  # published when complete, never half-written
+    deadline = time.monotonic() + 3.0  # flushed about once a second: readable while the boat runs
+    while not (tlog.exists() and b"\xfd" in tlog.read_bytes()) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    running = mavutil.mavlink_connection(str(tlog))
+    assert running.recv_match(type="HEARTBEAT") is not None
+    running.close()
+    assert not tlog.with_name(tlog.name + ".part").exists()
     assert boat.stop(sig) == 0, boat.stderr
     assert "Traceback" not in boat.stderr
     log = mavutil.mavlink_connection(str(tlog))

@@ -33,8 +33,10 @@ def test_tlog_is_read_back_by_mavutil_with_simulated_timestamps(tmp_path):
             att = mavlink2.MAVLink_attitude_message(i * 100, 0.0, 0.0, 0.1 * i, 0.0, 0.0, 0.01)
             tlog.write(att.pack(codec), sim_s=0.25 * i)
             codec.seq += 1
-        assert not path.exists()  # published only when complete
-    assert path.exists() and not (tmp_path / "run.tlog.part").exists()
+        tlog.flush()  # what the loop does every second: the records so far are in the file, readable
+        assert path.read_bytes()[:8] == struct.pack(">Q", int(epoch_s * 1e6))
+        assert path.stat().st_size == tlog.bytes
+    assert path.exists() and os.listdir(tmp_path) == ["run.tlog"]  # the real name, no side file
     raw = path.read_bytes()
     assert struct.unpack(">Q", raw[:8])[0] == int(epoch_s * 1e6)
     log = mavutil.mavlink_connection(str(path))

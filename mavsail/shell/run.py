@@ -309,7 +309,7 @@ def build_boat(args: argparse.Namespace) -> tuple[Boat, list[str]]:
         for link in links:
             link.close()
         if tlog is not None:
-            tlog.discard()  # a start that failed leaves no log (and an older one untouched)
+            tlog.discard()  # a start that failed leaves no new log, and an older one as it was
         raise
 
     boat = Boat(vehicle=vehicle, links=links, tlog=tlog, params_path=args.params, mission_path=mission_path,
@@ -319,7 +319,8 @@ def build_boat(args: argparse.Namespace) -> tuple[Boat, list[str]]:
     lines = [f"boat sysid {vehicle.sysid} at {home.lat_deg:.5f},{home.lon_deg:.5f} heading "
              f"{home.heading_cw_deg:g}{speed}; {hints[0]}", *hints[1:], *notes]
     if tlog is not None:
-        lines.append(f"tlog: {args.tlog}")
+        earlier = f" (appended after {tlog.start_bytes} bytes of an earlier log)" if tlog.start_bytes else ""
+        lines.append(f"tlog: {args.tlog}{earlier}")
     return boat, lines
 
 

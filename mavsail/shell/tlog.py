@@ -6,8 +6,14 @@ MAVLink packet. The timestamps are *simulated* time placed on the UNIX time line
 (``epoch_unix_s + sim_s``), so a log recorded at ``--speedup 50`` plots with the boat's own time axis, and a
 lockstep run with a fixed epoch gives a byte-identical log for the same inputs.
 
-The log is written to ``FILE.part`` and renamed to ``FILE`` (``os.replace``) when closed, so ``FILE`` is
-never a half-written log; the ``.part`` file is flushed about once a second so a crash still leaves data.
+A tlog is an append-only log, written under its real name from the start (as ArduPilot SITL and MAVProxy
+write theirs) so that ``mavlogdump.py FILE`` reads it while the boat runs and a crash (even SIGKILL) leaves
+everything up to the last flush. Records are gathered in memory and written whole on :meth:`TlogWriter.flush`
+(the live loop calls it about once a second), so the file always ends on a record boundary.
+
+An existing ``FILE`` is appended to, never truncated (MAVProxy's ``--append-log``): a second run adds its
+packets after the first's. :meth:`TlogWriter.discard` (a start that failed) cuts the file back to the length
+it had, or removes it if it did not exist, so an older log is left exactly as it was.
 """
 
 from __future__ import annotations
@@ -20,15 +26,17 @@ from pathlib import Path
 logger = logging.getLogger(__name__)
 
 _STAMP = struct.Struct(">Q")
+#: buffered bytes that trigger a write before the next flush (bounds memory at a high speedup)
+_FLUSH_BYTES = 256 * 1024
 
 
 class TlogWriter:
-    """Append packets to a telemetry log; call :meth:`close` (or use ``with``) to publish it.
+    """Append packets to a telemetry log; :meth:`flush` makes them readable, :meth:`close` ends the log.
 
     Parameters
     ----------
     path
-        The ``.tlog`` file to produce. Its directory must exist.
+        The ``.tlog`` file to write (appended to if it exists). Its directory must exist.
     epoch_unix_s
         UNIX time, in seconds, that simulated time 0 corresponds to.
     """
@@ -42,43 +50,83 @@ class TlogWriter:
         if not epoch_unix_s >= 0:
             raise ValueError(f"epoch_unix_s must be >= 0, got {epoch_unix_s!r}")
         self.epoch_unix_s = float(epoch_unix_s)
-        self._part = self.path.with_name(self.path.name + ".part")
-        self._file = open(self._part, "wb")  # noqa: SIM115 -- lives as long as the writer
+        self.existed = self.path.exists()
+        self._fd: int | None = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        #: the length of the log this run appends to (0 for a new file); discard() cuts back to it
+        self.start_bytes = os.fstat(self._fd).st_size
+        self._buffer = bytearray()
         self.packets = 0
         self.bytes = 0
-        self._last_flush_sim_s = 0.0
+        self.dropped_packets = 0
+        self._buffered_packets = 0
+        self._last_error = ""
 
     def write(self, packet: bytes, sim_s: float) -> None:
         """Log one raw MAVLink packet seen at simulated time ``sim_s``."""
+        if self._fd is None:
+            return
         stamp_us = int(round((self.epoch_unix_s + sim_s) * 1e6))
-        self._file.write(_STAMP.pack(stamp_us))
-        self._file.write(packet)
+        self._buffer += _STAMP.pack(stamp_us)
+        self._buffer += packet
         self.packets += 1
+        self._buffered_packets += 1
         self.bytes += len(packet) + 8
+        if len(self._buffer) >= _FLUSH_BYTES:
+            self.flush()
 
     def flush(self) -> None:
-        """Push what has been written so far to the ``.part`` file."""
-        if not self._file.closed:
-            self._file.flush()
+        """Write the whole records gathered so far to the file (readable by others from then on).
+
+        A write that fails (a full disk) is logged once per kind of failure and its records dropped
+        (counted in ``dropped_packets``): the boat keeps going.
+        """
+        if self._fd is None or not self._buffer:
+            return
+        view = memoryview(self._buffer)
+        written = 0
+        try:
+            while written < len(view):
+                written += os.write(self._fd, view[written:])
+        except OSError as exc:
+            self.dropped_packets += self._buffered_packets
+            if str(exc) != self._last_error:
+                self._last_error = str(exc)
+                logger.error("tlog %s: cannot write (%s); packets are dropped until it can", self.path, exc)
+        finally:
+            view.release()
+            self._buffer.clear()
+            self._buffered_packets = 0
 
     def close(self) -> None:
-        """Flush, fsync and atomically rename the log into place. Safe to call twice."""
-        if self._file.closed:
+        """Flush, fsync and close the log. Safe to call twice."""
+        if self._fd is None:
             return
-        self._file.flush()
-        os.fsync(self._file.fileno())
-        self._file.close()
-        os.replace(self._part, self.path)
+        self.flush()
+        fd, self._fd = self._fd, None
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
         logger.info("tlog: %d packets written to %s", self.packets, self.path)
 
     def discard(self) -> None:
-        """Close and delete the partial log without publishing it (a failed start). Safe to call twice."""
-        if not self._file.closed:
-            self._file.close()
-        try:
-            os.unlink(self._part)
-        except FileNotFoundError:
-            pass
+        """Undo this run's log (a failed start): cut the file back to its old length, or remove a new one.
+
+        Safe to call twice; an older log is left byte for byte as it was.
+        """
+        self._buffer.clear()
+        if self._fd is not None:
+            fd, self._fd = self._fd, None
+            try:
+                if self.existed:
+                    os.ftruncate(fd, self.start_bytes)
+            finally:
+                os.close(fd)
+            if not self.existed:
+                try:
+                    os.unlink(self.path)
+                except FileNotFoundError:
+                    pass
 
     def __enter__(self) -> TlogWriter:
         return self
