@@ -161,7 +161,7 @@ class Boat:
                 self._last_save_error = str(exc)
 
     def close(self) -> None:
-        """Save files one last time, publish the tlog and close the links."""
+        """Save files one last time, close the tlog (flushed, fsynced) and the links."""
         try:
             self.save_files(0.0, force=True)
         finally:
@@ -342,7 +342,7 @@ class LiveLoop:
             self._report_slipped_s = slipped_s
 
     def run(self) -> None:
-        """Iterate until :meth:`stop`; then save files, publish tlogs and close links."""
+        """Iterate until :meth:`stop`; then save files, close tlogs and links."""
         lower_timer_slack()
         restart = getattr(self.clock, "restart", None)
         if restart is not None:
@@ -371,7 +371,7 @@ class LiveLoop:
                            "run (%.0f s)", requested, achieved, elapsed_wall_s)
 
     def close(self) -> None:
-        """Close every boat (files saved, tlogs published, links closed) and the wake-up pair."""
+        """Close every boat (files saved, tlogs flushed and closed, links closed) and the wake-up pair."""
         errors = []
         for boat in self.boats:
             try:

@@ -3,7 +3,7 @@
 With no flags it sends to ``udpout:127.0.0.1:14550``, where QGroundControl and
 ``mavproxy.py --master=udpin:127.0.0.1:14550`` listen and answer the sender. A bad flag or an unreadable
 file prints one line on stderr and exits with code 2; Ctrl-C or SIGTERM stops cleanly (parameters saved,
-tlog published) and exits with 0.
+tlog flushed) and exits with 0.
 """
 
 from __future__ import annotations
