@@ -2,6 +2,10 @@
 
 Each subcommand's flags and behaviour live with the code that owns them (``add_arguments`` / ``main``);
 this module only dispatches. Usage errors exit with code 2 and one clear line, as argparse does.
+
+Only the chosen subcommand's module is imported: ``mavsail run`` does not pay for the offline
+simulator's imports, and a broken ``sim`` cannot break ``run``. With no recognisable subcommand
+(``mavsail --help``, a typo) every subcommand is listed from the table below, without importing any.
 """
 
 from __future__ import annotations
@@ -9,7 +13,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 
 # subcommand -> module providing add_arguments(parser) and main(args) -> int
 _SUBCOMMANDS = {
@@ -18,8 +22,29 @@ _SUBCOMMANDS = {
 }
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """Return the top-level parser with every subcommand registered."""
+def chosen_command(argv: Sequence[str]) -> str | None:
+    """The subcommand named in ``argv`` (the first argument that is not an option), or None.
+
+    The top-level options (``--help``, ``--version``) take no value, so the first non-option is the
+    subcommand.
+    """
+    for arg in argv:
+        if arg == "--":
+            return None
+        if not arg.startswith("-"):
+            return arg if arg in _SUBCOMMANDS else None
+    return None
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """Return the top-level parser; register the flags of ``command`` only (of every subcommand if None).
+
+    Every subcommand appears in ``mavsail --help`` either way; only those registered import their module.
+    """
+    return _parser(_SUBCOMMANDS if command is None else (command,))
+
+
+def _parser(registered: Collection[str]) -> argparse.ArgumentParser:
     from mavsail import __version__
 
     parser = argparse.ArgumentParser(prog="mavsail", description=__doc__.splitlines()[0])
@@ -27,16 +52,20 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name, (module_name, help_text) in _SUBCOMMANDS.items():
-        module = importlib.import_module(module_name)
         p = sub.add_parser(name, help=help_text, description=help_text)
-        module.add_arguments(p)
-        p.set_defaults(_module=module)
+        if name in registered:
+            module = importlib.import_module(module_name)
+            module.add_arguments(p)
+            p.set_defaults(_module=module)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the process exit code."""
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    command = chosen_command(argv)
+    # no subcommand found: argparse prints the help or the usage error, which needs no module
+    parser = _parser(() if command is None else (command,))
     args = parser.parse_args(argv)
     try:
         return int(args._module.main(args) or 0)

@@ -65,6 +65,9 @@ Contents
 - :mod:`mavsail.model.scenario`: :func:`load_scenario`, :func:`run_scenario` (``sim/*.toml``).
 """
 
+import importlib
+from typing import Any
+
 from mavsail.model.batch import (
     SWEEPABLE_FIELDS,
     BatchMetrics,
@@ -72,14 +75,6 @@ from mavsail.model.batch import (
     BatchYawStepper,
     batch_step_metrics,
     simulate_batch,
-)
-from mavsail.model.critical import (
-    CriticalDelay,
-    characteristic,
-    critical_delay,
-    growth_rate_per_s,
-    rightmost_root,
-    simulated_critical_delay,
 )
 from mavsail.model.dynamics import linear_coefficients, ode_rhs, rudder_left_deg
 from mavsail.model.params import (
@@ -109,6 +104,28 @@ from mavsail.model.scenario import (
 )
 from mavsail.model.simulate import SimulationResult, StepMetrics, simulate, step_metrics
 from mavsail.model.stepper import YawStepper
+
+# mavsail.model.critical needs scipy.optimize (~0.5 s to import): loaded on first use of one of its
+# names, so the live boat (which imports this package for the yaw model) starts without it
+_LAZY = {
+    name: "mavsail.model.critical"
+    for name in ("CriticalDelay", "characteristic", "critical_delay", "growth_rate_per_s", "rightmost_root",
+                 "simulated_critical_delay")
+}
+
+
+def __getattr__(name: str) -> Any:
+    module_name = _LAZY.get(name)
+    if module_name is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module_name), name)
+    globals()[name] = value  # later look-ups skip this hook
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_LAZY})
+
 
 __all__ = [
     "DELAY_MODES",
