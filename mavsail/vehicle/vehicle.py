@@ -11,8 +11,10 @@ sends the returned ``(link, message)`` pairs (``link`` None = every link).
 
 Physics: one :class:`mavsail.model.YawStepper` (the paper's eq. (19) as coded in appendix 5.2, by default)
 at ``physics_dt_s``, stepped lazily up to each call's time; the mode's heading set point is refreshed at
-50 Hz (:data:`GUIDANCE_PERIOD_S`) and fed to the paper's PD rudder law (eq. (12)); the position moves on the
-tangent plane around home from the speed ``V_rel`` and the compass heading.
+50 Hz (:data:`GUIDANCE_PERIOD_S`) and fed to the paper's PD rudder law (eq. (12)); the navigator behind AUTO,
+RTL, LOITER and GUIDED-to-a-place updates its heading at 10 Hz (:data:`NAVIGATOR_EVERY_TICKS`), and at once
+after a command; the position moves on the tangent plane around home from the speed ``V_rel`` and the compass
+heading.
 
 Behaviour where MAVLINK.md is silent (as ArduPilot Rover, unless said):
 
@@ -51,6 +53,10 @@ Outgoing = tuple[int | None, mavlink.MAVLink_message]
 
 #: how often the mode's heading set point is recomputed, seconds of simulated time
 GUIDANCE_PERIOD_S = 0.02
+#: the navigator (missions, RTL, LOITER, GUIDED to a place, the fence) runs on every this many guidance
+#: ticks (10 Hz), and at once after a command, a mode change or a list upload; the modes refresh their set
+#: point from its last output at the full 50 Hz
+NAVIGATOR_EVERY_TICKS = 5
 #: PARAM_REQUEST_LIST sends this many PARAM_VALUEs per PARAM_BURST_PERIOD_S (paced, as ArduPilot does)
 PARAM_BURST = 10
 PARAM_BURST_PERIOD_S = 0.005
@@ -226,6 +232,8 @@ class Vehicle:
         self._steps = 0
         self._guidance_every = max(1, round(GUIDANCE_PERIOD_S / self._dt_s))
         self._next_guidance_step = 0
+        self._nav_ticks_left = 0
+        self._nav_key: tuple[str, int] | None = None
         self._pending: list[Outgoing] = []
         self.counters: dict[str, int] = {
             "received": 0,
@@ -452,7 +460,7 @@ class Vehicle:
         north_m, east_m = self.plane.to_ne(lat_deg, lon_deg)
         if not self._guided_position(guided, north_m, east_m, self._last_now_s):
             return False
-        self._next_guidance_step = self._steps
+        self._guide_now()
         return True
 
     def _guided_position(
@@ -463,6 +471,7 @@ class Vehicle:
         except ValueError as exc:
             log.info("position target refused: %s", exc)
             return False
+        self._nav_ticks_left = 0  # steer to the new place from the next guidance tick
         return True
 
     def receive(self, msg: Any, now_s: float, link: int = 0) -> list[Outgoing]:
@@ -580,10 +589,16 @@ class Vehicle:
         st.east_m = self._east_m
         st.speed_m_s = self._speed_m_s
 
+    def _guide_now(self) -> None:
+        """Run guidance, and the navigator, at the next physics step: a command changed what to steer."""
+        self._next_guidance_step = self._steps
+        self._nav_ticks_left = 0
+
     def _guidance(self, t_s: float) -> None:
-        """Once per guidance period: run the navigator, then ask the mode for its set point (or rudder)."""
+        """Once per guidance period: run the navigator if due, then ask the mode for a set point or rudder."""
         self._refresh_state(t_s)
         if not self.armed:
+            self._nav_ticks_left = 0  # armed again: the navigator runs on the first tick
             self._use_rudder = True
             self._rudder_cmd_left_deg = 0.0
             return
@@ -604,10 +619,18 @@ class Vehicle:
     def _navigate(self, t_s: float) -> None:
         """One navigator update (missions, RTL, LOITER, GUIDED to a place, the fence) and its events."""
         nav = self.navigator
-        nav.sync(self.mission)
+        changed = nav.sync(self.mission)
         if nav.activity == "idle" and not nav.has_fence:
+            self._nav_ticks_left = 0
             return  # nothing to steer or check: skip the update (HOLD, MANUAL, GUIDED by heading)
+        # every NAVIGATOR_EVERY_TICKS ticks (10 Hz: the legs, circles and fence change slowly next to the
+        # 50 Hz heading loop), and at once when what it steers changed: an upload, a new activity or item
+        self._nav_ticks_left -= 1
+        if self._nav_ticks_left > 0 and not changed and self._nav_key == (nav.activity, nav.current_seq):
+            return
+        self._nav_ticks_left = NAVIGATOR_EVERY_TICKS
         out = nav.update(t_s, self._pose())
+        self._nav_key = (nav.activity, nav.current_seq)
         if out.speed_m_s is not None and out.speed_m_s != self._speed_m_s:
             if params_mod.PARAM_SPECS["CRUISE_SPEED"].check(out.speed_m_s) is None:
                 reason = self._speed_divergence(out.speed_m_s)
@@ -639,6 +662,7 @@ class Vehicle:
         if self.navigator is None:
             return False
         self.navigator.sync(self.mission)  # a list uploaded since the last tick
+        self._nav_ticks_left = 0
         return bool(self.navigator.set_current(seq, self.state.t_s, self._pose()))
 
     def _mission_current(self) -> Any:
@@ -1050,7 +1074,7 @@ class Vehicle:
         self._manual_rudder_left_deg = -right_fraction * limit
         self._manual_pwm = int(round(1500 + 500 * right_fraction))
         self._manual_until_s = now_s + self._param("RC_OVERRIDE_TIME")
-        self._next_guidance_step = self._steps  # take effect from the next physics step
+        self._guide_now()  # take effect from the next physics step
 
     def _on_rc_override(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
         pwm = int(msg.chan1_raw)
@@ -1119,7 +1143,7 @@ class Vehicle:
             self.navigator.stop()  # a mission pauses; GUIDED starts with no target
         if self.armed:
             mode.on_arm(now_s)
-        self._next_guidance_step = self._steps
+        self._guide_now()
         self._statustext(mavlink.MAV_SEVERITY_INFO, f"Mode {mode.name}")
         return _ACCEPTED
 
@@ -1154,7 +1178,7 @@ class Vehicle:
                 return _ACCEPTED
             self.armed = False
             self._statustext(mavlink.MAV_SEVERITY_INFO, "Throttle disarmed")
-        self._next_guidance_step = self._steps
+        self._guide_now()
         return _ACCEPTED
 
     def _cmd_condition_yaw(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
@@ -1175,7 +1199,7 @@ class Vehicle:
             guided.set_heading_turn(turn, c.p2, now_s, streamed=False)
         else:
             guided.turn_to(angles.wrap_360(c.p1), direction, c.p2, now_s)
-        self._next_guidance_step = self._steps
+        self._guide_now()
         return _ACCEPTED
 
     def _cmd_nav_set_yaw_speed(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
@@ -1196,7 +1220,7 @@ class Vehicle:
             guided.turn_to(angles.wrap_360(c.p1), 0, 0.0, now_s)
         if c.p2 > 0:
             self._set_speed(c.p2)
-        self._next_guidance_step = self._steps
+        self._guide_now()
         return _ACCEPTED
 
     @staticmethod
@@ -1257,7 +1281,7 @@ class Vehicle:
         except ValueError as exc:
             self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Reposition refused: {exc}")
             return _DENIED
-        self._next_guidance_step = self._steps
+        self._guide_now()
         return _ACCEPTED
 
     def _cmd_do_set_home(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
