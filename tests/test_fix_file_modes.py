@@ -1,8 +1,8 @@
 """Regression: params and mission files were rewritten 0600 (``tempfile.mkstemp``'s mode).
 
 A user's ``chmod 644 boat.parm`` (or a group-readable file shared with a ground station) was lost on the
-first save. Now the file keeps the mode of the one it replaces; a new file gets 0644 minus the umask,
-as an editor would create it.
+first save. Now the file keeps the mode of the one it replaces; a new file gets 0666 minus the umask
+(0644 with the usual 022), as an editor would create it (the project's one writer, mavsail.atomicfile).
 """
 
 from __future__ import annotations
@@ -32,8 +32,8 @@ def _mode(path) -> int:
     return stat.S_IMODE(os.stat(path).st_mode)
 
 
-@pytest.mark.parametrize("mask, expected", [(0o022, 0o644), (0o027, 0o640), (0o077, 0o600)])
-def test_a_new_file_gets_0644_minus_the_umask(tmp_path, umask, mask, expected):
+@pytest.mark.parametrize("mask, expected", [(0o022, 0o644), (0o027, 0o640), (0o077, 0o600), (0o002, 0o664)])
+def test_a_new_file_gets_0666_minus_the_umask(tmp_path, umask, mask, expected):
     umask(mask)
     params, state = tmp_path / "boat.parm", tmp_path / "boat.parm.mission.json"
     save_params_file(params, {"HDG_GP": 0.1})

@@ -17,14 +17,14 @@ from __future__ import annotations
 import json
 import math
 import os
-import stat
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from mavsail.atomicfile import atomic_write_text
 
 MAX_PARAM_NAME_CHARS = 16
 
@@ -116,50 +116,21 @@ def format_params(values: Mapping[str, float]) -> str:
     return "".join(lines)
 
 
-#: the permissions of a new file before the umask, as a text editor gives them (rw-r--r--)
-NEW_FILE_MODE = 0o644
-
-
-def _current_umask() -> int:
-    mask = os.umask(0o022)  # the only portable way to read it; set straight back
-    os.umask(mask)
-    return mask
-
-
-def _mode_for(path: Path) -> int:
-    """The permission bits the written file gets: those of the file it replaces, else 0644 minus umask."""
-    try:
-        return stat.S_IMODE(os.stat(path).st_mode)
-    except OSError:
-        return NEW_FILE_MODE & ~_current_umask()
-
 
 def _atomic_write_text(path: Path, text: str) -> None:
-    directory = path.parent if str(path.parent) else Path(".")
-    mode = _mode_for(path)
+    # mavsail.atomicfile: fsync + os.replace, and the file keeps the mode of the one it replaces (a new
+    # one gets 0666 minus the umask, as an editor gives it; tempfile.mkstemp alone made it 0600)
     try:
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+        atomic_write_text(path, text)
     except OSError as exc:
         raise ParamsFileError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
-    try:
-        os.fchmod(fd, mode)  # mkstemp makes 0600; a user's params file keeps its own permissions
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp_name, path)
-    except BaseException:
-        try:
-            os.unlink(tmp_name)
-        except OSError:
-            pass
-        raise
 
 
 def save_params_file(path: str | os.PathLike[str], values: Mapping[str, float]) -> None:
     """Write ``values`` to ``path`` atomically (temporary file, fsync, ``os.replace``).
 
-    The file keeps the permissions of the one it replaces; a new file gets 0644 minus the umask.
+    The file keeps the permissions of the one it replaces; a new file gets 0666 minus the umask (0644 with
+    the usual umask 022), as an editor would create it.
     """
     _atomic_write_text(Path(path), format_params(values))
 
