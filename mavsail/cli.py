@@ -1,7 +1,7 @@
 """The ``mavsail`` command line: ``mavsail run`` starts the boat, ``mavsail sim FILE`` runs a scenario.
 
 Each subcommand's flags and behaviour live with the code that owns them (``add_arguments`` / ``main``);
-this module only dispatches. Usage errors exit with code 2 and one clear line, as argparse does.
+this module only dispatches. Usage errors exit with code 2 and print one clear line (no usage block).
 
 Only the chosen subcommand's module is imported: ``mavsail run`` does not pay for the offline
 simulator's imports, and a broken ``sim`` cannot break ``run``. With no recognisable subcommand
@@ -20,6 +20,13 @@ _SUBCOMMANDS = {
     "run": ("mavsail.shell.run", "start the boat: a real-time MAVLink vehicle for ground stations"),
     "sim": ("mavsail.simcli", "run a scenario file (sim/*.toml) offline and write its CSV and PNG"),
 }
+
+
+class _OneLineErrors(argparse.ArgumentParser):
+    """An argparse parser whose usage errors are one line: what was wrong and where help is."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
 def chosen_command(argv: Sequence[str]) -> str | None:
@@ -47,7 +54,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 def _parser(registered: Collection[str]) -> argparse.ArgumentParser:
     from mavsail import __version__
 
-    parser = argparse.ArgumentParser(prog="mavsail", description=__doc__.splitlines()[0])
+    parser = _OneLineErrors(prog="mavsail", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"mavsail {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True

@@ -94,3 +94,17 @@ def test_the_model_package_loads_critical_on_first_use():
     assert result.returncode == 0, result.stderr
     assert "BEFORE False AFTER True" in result.stdout
     assert "ATTR module 'mavsail.model' has no attribute 'no_such_name'" in result.stdout
+
+
+def test_every_usage_error_is_one_line_and_exit_2():
+    # issue 3: "A bad flag or file: one clear line and exit code 2" -- no argparse usage block
+    import subprocess
+    import sys
+
+    bad = (["run", "--bogus"], ["run", "--speedup", "-3"], ["bogus"], [], ["sim"],
+           ["run", "--out", "udpout:10.0.0.1:14550"])
+    for argv in bad:
+        proc = subprocess.run([sys.executable, "-m", "mavsail", *argv], capture_output=True, text=True, timeout=60)
+        lines = proc.stderr.strip().splitlines()
+        assert proc.returncode == 2, (argv, proc.stderr)
+        assert len(lines) == 1 and "error" in lines[0], (argv, proc.stderr)

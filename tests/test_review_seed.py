@@ -1,4 +1,4 @@
-"""A negative seed is refused by VehicleConfig, so `mavsail run --seed -1` is a usage error (exit 2).
+"""A negative seed is refused by VehicleConfig, so `mavsail run --seed -1` exits 2 with one line.
 
 Found by running `mavsail run --seed -1`: VehicleConfig accepted the seed and numpy's ``default_rng`` raised
 "expected non-negative integer" from inside ``Vehicle.__init__``, after the links were open, so the user got a
@@ -40,5 +40,5 @@ def test_mavsail_run_with_a_negative_seed_is_a_usage_error():
         timeout=60,
     )
     assert proc.returncode == 2, proc.stderr
-    last = proc.stderr.strip().splitlines()[-1]
-    assert "error" in last and "seed" in last and "Traceback" not in proc.stderr, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "seed" in lines[0] and "Traceback" not in proc.stderr, proc.stderr
