@@ -104,7 +104,8 @@ def test_every_usage_error_is_one_line_and_exit_2():
     bad = (["run", "--bogus"], ["run", "--speedup", "-3"], ["bogus"], [], ["sim"],
            ["run", "--out", "udpout:10.0.0.1:14550"])
     for argv in bad:
-        proc = subprocess.run([sys.executable, "-m", "mavsail", *argv], capture_output=True, text=True, timeout=60)
+        proc = subprocess.run([sys.executable, "-m", "mavsail", *argv], capture_output=True, text=True,
+                              timeout=60)
         lines = proc.stderr.strip().splitlines()
         assert proc.returncode == 2, (argv, proc.stderr)
         assert len(lines) == 1 and "error" in lines[0], (argv, proc.stderr)
