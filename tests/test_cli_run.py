@@ -275,6 +275,37 @@ def test_signing_passphrase_signs_and_ignores_an_unsigned_ground_station(gcs, ma
         stranger.close()
 
 
+def test_setup_signing_turns_signing_on_and_an_all_zero_key_turns_it_off(gcs, mavsail_run):
+    """MAVLINK.md "Signing": SETUP_SIGNING (MAVProxy's `signing setup`) sets the key live; zeros remove it."""
+    import hashlib
+
+    from conftest import Gcs
+
+    key = hashlib.sha256(b"harbour").digest()
+    stranger = Gcs()  # never has the key
+    try:
+        boat = mavsail_run("--out", gcs.out_url, "--out", stranger.out_url)
+        assert not gcs.wait_heartbeat()._signed
+        stamp = int((time.time() - 1_420_070_400) * 1e5)
+        gcs.mav.setup_signing_send(gcs.target_system, 1, list(key), stamp)
+        gcs.conn.setup_signing(key, sign_outgoing=True, initial_timestamp=stamp)
+        assert gcs.recv("HEARTBEAT", condition=lambda m: m._signed) is not None
+        assert gcs.param_read("HDG_GP") is not None  # the station holding the key is answered
+        stranger.wait_heartbeat()
+        assert stranger.param_read("HDG_GP", timeout_s=1.5) is None  # an unsigned one is not
+        stranger.mav.setup_signing_send(stranger.target_system, 1, [0] * 32, 0)  # nor may it remove the key
+        time.sleep(0.5)
+        assert stranger.param_read("HDG_GP", timeout_s=1.0) is None
+        gcs.mav.setup_signing_send(gcs.target_system, 1, [0] * 32, 0)  # signed: the boat stops signing
+        gcs.mav.signing.allow_unsigned_callback = lambda mav, msg_id: True
+        unsigned = gcs.recv("HEARTBEAT", condition=lambda m: not m._signed)
+        assert unsigned is not None
+        assert stranger.param_read("HDG_GP") is not None
+        assert boat.stop() == 0
+    finally:
+        stranger.close()
+
+
 SIM = Path(__file__).resolve().parents[1] / "sim"
 
 

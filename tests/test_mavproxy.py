@@ -118,3 +118,27 @@ def test_mavproxy_downloads_params_quickly_and_steers_the_boat(tmp_path, gcs, ma
     finally:
         mavproxy.close()
     assert (tmp_path / "mav.tlog").exists(), "MAVProxy's logs should go to its temporary directory"
+
+
+def test_mavproxy_signing_setup_and_remove(tmp_path, gcs, mavsail_run):
+    """`signing setup` keys the boat live; MAVProxy steers it signed; `signing remove` ends it."""
+    import hashlib
+
+    key = hashlib.sha256(b"harbour").digest()  # MAVProxy's passphrase -> key
+    gcs.conn.setup_signing(key, sign_outgoing=True, allow_unsigned_callback=lambda mav, msg_id: True)
+    port = _free_udp_port()
+    mavproxy = MavProxy(port, tmp_path)
+    try:
+        boat = mavsail_run("--out", f"udpout:127.0.0.1:{port}", "--out", gcs.out_url)
+        assert not gcs.wait_heartbeat()._signed
+        mavproxy.wait_for(r"online system 1", 15)
+        mavproxy.type("signing setup harbour")
+        assert gcs.recv("HEARTBEAT", 5, lambda h: h._signed) is not None, mavproxy.output
+        mavproxy.type("mode GUIDED")  # MAVProxy now signs: the boat obeys it
+        assert gcs.recv("HEARTBEAT", 5, lambda h: h._signed and h.custom_mode == ROVER_GUIDED) is not None, \
+            mavproxy.output
+        mavproxy.type("signing remove")
+        assert gcs.recv("HEARTBEAT", 5, lambda h: not h._signed) is not None, mavproxy.output
+        assert boat.stop() == 0
+    finally:
+        mavproxy.close()

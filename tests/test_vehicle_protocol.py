@@ -336,3 +336,17 @@ def test_mission_lists_are_answered(mission_type):
     counts = [m for m in out if m.get_type() == "MISSION_COUNT"]
     assert len(counts) == 1 and counts[0].mission_type == mission_type
     assert counts[0].target_system == 255
+
+
+def test_setup_signing_sets_the_key_zeros_switch_it_off_and_another_sysid_is_ignored():
+    """MAVLINK.md "Signing": SETUP_SIGNING hands the shell a key; an all-zero key and timestamp disable it."""
+    vehicle, gcs = make()
+    assert vehicle.signing_key is None  # never set: the shell keeps its configured key
+    key = bytes(range(1, 33))
+    gcs.send(M.MAVLink_setup_signing_message(2, 1, list(key), 5))  # for system 2, not us
+    assert vehicle.signing_key is None
+    out = gcs.send(M.MAVLink_setup_signing_message(1, 1, list(key), 123_456)) + gcs.run_for(0.1)
+    assert vehicle.signing_key == key and vehicle.signing_initial_timestamp == 123_456
+    assert "MAVLink signing key set" in texts(out)
+    gcs.send(M.MAVLink_setup_signing_message(1, 1, [0] * 32, 0))
+    assert vehicle.signing_key == b""  # off, even if the shell was started with a passphrase

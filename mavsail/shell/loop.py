@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from mavsail.shell.clock import Clock
-from mavsail.shell.links import Link
+from mavsail.shell.links import SIGNING_EPOCH_UNIX_S, Link
 from mavsail.shell.paramfile import save_params_file, save_state_file
 from mavsail.shell.tlog import TlogWriter
 
@@ -79,7 +79,7 @@ class Boat:
     ``save_interval_wall_s`` and once more on close. ``mission_path``: ``vehicle.mission_state()`` saved
     when it changes (checked every ``save_interval_wall_s``). ``tlog``: every packet in and out.
     ``signing_key``: MAVLink 2 signing on every link (32 bytes); a vehicle exposing a ``signing_key``
-    attribute (set by SETUP_SIGNING) overrides it whenever that is not None.
+    attribute (set by SETUP_SIGNING) overrides it once that is not None (``b""``: signing switched off).
     """
 
     vehicle: SansIoVehicle
@@ -111,10 +111,12 @@ class Boat:
             for link in self.links:
                 link.set_src_system(sysid)
             self._sysid = sysid
-        key = getattr(self.vehicle, "signing_key", None) or self.signing_key
+        vehicle_key = getattr(self.vehicle, "signing_key", None)
+        key = self.signing_key if vehicle_key is None else (vehicle_key or None)
         if key != self._signing_key_applied:
+            initial_s = getattr(self.vehicle, "signing_initial_timestamp", 0) / 1e5 + SIGNING_EPOCH_UNIX_S
             for link in self.links:
-                link.set_signing_key(key, time.time())
+                link.set_signing_key(key, max(time.time(), initial_s))
             self._signing_key_applied = key
             logger.info("MAVLink signing %s", "on: unsigned packets are dropped" if key else "off")
 

@@ -328,6 +328,10 @@ class Vehicle:
         self.streams = StreamTable(self._boot_s)
         self._param_queues: dict[int, tuple[int, float]] = {}  # link -> (next index, next send time)
         self._unix_offset_us: int | None = None
+        # MAVLink 2 signing set over the link (SETUP_SIGNING): None = never set, the shell keeps its
+        # configured key; b"" = switched off by an all-zero key; else the 32-byte key to sign with
+        self.signing_key: bytes | None = None
+        self.signing_initial_timestamp = 0  # SETUP_SIGNING's, 10 us units since 2015-01-01
 
         self._handlers: dict[str, Callable[[Any, float, int, list[Outgoing]], None]] = {
             "HEARTBEAT": self._on_heartbeat,
@@ -347,6 +351,7 @@ class Vehicle:
             "SET_POSITION_TARGET_GLOBAL_INT": self._on_set_position_target_global,
             "RC_CHANNELS_OVERRIDE": self._on_rc_override,
             "MANUAL_CONTROL": self._on_manual_control,
+            "SETUP_SIGNING": self._on_setup_signing,
         }
         for name in _MISSION_MSG_TYPES:
             self._handlers[name] = self._on_mission
@@ -909,6 +914,24 @@ class Vehicle:
                 ),
             )
         )
+
+    def _on_setup_signing(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
+        # The shell only hands over what its links accepted: once signing is on, a SETUP_SIGNING must
+        # itself be signed with the current key, so an unsigned stranger cannot take the boat over.
+        key = bytes(bytearray(msg.secret_key))
+        if len(key) != 32:
+            return
+        if not any(key):
+            if self.signing_key == b"":
+                return
+            self.signing_key, self.signing_initial_timestamp = b"", 0
+            self._statustext(mavlink.MAV_SEVERITY_INFO, "MAVLink signing off")
+        else:
+            changed = key != self.signing_key
+            self.signing_key = key
+            self.signing_initial_timestamp = max(self.signing_initial_timestamp, int(msg.initial_timestamp))
+            if changed:
+                self._statustext(mavlink.MAV_SEVERITY_INFO, "MAVLink signing key set")
 
     def _on_timesync(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
         if msg.tc1 == 0:
