@@ -142,3 +142,26 @@ def test_mavproxy_signing_setup_and_remove(tmp_path, gcs, mavsail_run):
         assert boat.stop() == 0
     finally:
         mavproxy.close()
+
+
+def test_mavproxy_reboot_restarts_the_autopilot_and_keeps_its_parameters(tmp_path, gcs, mavsail_run):
+    """MAVProxy's `reboot` (PREFLIGHT_REBOOT_SHUTDOWN 1): boot time starts again, parameters and file stay."""
+    port = _free_udp_port()
+    mavproxy = MavProxy(port, tmp_path)
+    params = tmp_path / "boat.parm"
+    try:
+        boat = mavsail_run("--out", f"udpout:127.0.0.1:{port}", "--out", gcs.out_url, "--params", str(params))
+        gcs.wait_heartbeat()
+        mavproxy.wait_for(r"Received \d+ parameters", 15)
+        mavproxy.type("param set HDG_GD 0.45")
+        assert gcs.recv("ATTITUDE", 5, lambda a: a.time_boot_ms > 3000) is not None
+        mavproxy.type("reboot")
+        assert gcs.recv("ATTITUDE", 5, lambda a: a.time_boot_ms < 1500) is not None, mavproxy.output
+        value = gcs.param_read("HDG_GD")
+        assert value is not None and value.param_value == pytest.approx(0.45)
+        mavproxy.type("mode GUIDED")  # MAVProxy goes on driving the rebooted boat
+        assert gcs.recv("HEARTBEAT", 5, lambda h: h.custom_mode == ROVER_GUIDED) is not None, mavproxy.output
+        assert boat.stop() == 0
+    finally:
+        mavproxy.close()
+    assert "HDG_GD" in params.read_text() and "0.45" in params.read_text()

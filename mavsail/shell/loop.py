@@ -139,6 +139,11 @@ class Boat:
                 self.tlog.write(data, now_s)
         return len(outgoing)
 
+    def reboot(self, now_s: float) -> None:
+        """Replace the vehicle by its rebooted self (PREFLIGHT_REBOOT_SHUTDOWN); links and files stay open."""
+        self.vehicle = self.vehicle.rebooted(now_s)
+        logger.info("autopilot rebooted at %.1f s (simulated)", now_s)
+
     def save_files(self, wall_now_s: float, force: bool = False) -> None:
         """Persist parameters / mission if they changed (rate-limited unless ``force``)."""
         if not force and wall_now_s - self._last_save_wall_s < self.save_interval_wall_s:
@@ -304,6 +309,8 @@ class LiveLoop:
                         logger.exception("vehicle failed on %s from link %d", msg.get_type(), link.number)
                     continue
                 self.stats.messages_out += boat.send(replies, now_s)
+                if getattr(boat.vehicle, "reboot_requested", False):
+                    boat.reboot(now_s)
         for boat in self.boats:
             self.stats.messages_out += boat.send(boat.vehicle.poll(now_s), now_s)
             for link in boat.links:

@@ -66,7 +66,10 @@ class LockstepGcs:
         replies: list[Outgoing] = []
         for parsed in self._vehicle_rx.parse_buffer(data) or []:
             replies.extend(self.vehicle.receive(parsed, self.now_s, self.link))
-        return self._deliver(replies)
+        got = self._deliver(replies)
+        if getattr(self.vehicle, "reboot_requested", False):  # as the shell's loop does
+            self.vehicle = self.vehicle.rebooted(self.now_s)
+        return got
 
     def send_bytes(self, data: bytes) -> list[Any]:
         """Feed raw bytes as one datagram (a fresh parser, nothing carries over); return the replies."""

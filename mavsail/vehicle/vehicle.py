@@ -27,12 +27,17 @@ Behaviour where MAVLINK.md is silent (as ArduPilot Rover, unless said):
 - stream intervals are per boat, not per link (SET_MESSAGE_INTERVAL from one GCS changes every link's rate);
 - ``SYSID_THISMAV`` applies at once (Rover needs a reboot); PARAM_SET echoes go to every link, refusals
   (old value + STATUSTEXT) to the sender;
+- PREFLIGHT_REBOOT_SHUTDOWN (param1 1 or 3) reboots the autopilot as SITL does: refused (FAILED) while armed
+  unless param4 = 20190226; the boat keeps its place and heading in the water, home becomes that place,
+  parameters, mission, fence, rally and a signing key survive, time since boot starts again at 0. The shell
+  swaps in :meth:`Vehicle.rebooted` when ``reboot_requested`` is set;
 - CONDITION_YAW is accepted in GUIDED (Rover answers UNSUPPORTED: this boat exists to be steered by heading);
   heading targets are relative to the current set point, so a second relative turn adds to the first.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from collections.abc import Callable
@@ -69,6 +74,8 @@ STATUSTEXT_MAX_CHUNKS = 4
 HEARTBEAT_MAX_INTERVAL_US = 1_000_000
 
 ARM_MAGIC_FORCE = 2989
+#: PREFLIGHT_REBOOT_SHUTDOWN param4 that reboots even when armed (ArduPilot's GCS_MAVLINK magic number)
+REBOOT_MAGIC_FORCE = 20190226
 DISARM_MAGIC_FORCE = 21196
 
 MAV_COMP_ID_AUTOPILOT1 = mavlink.MAV_COMP_ID_AUTOPILOT1
@@ -332,6 +339,8 @@ class Vehicle:
         # configured key; b"" = switched off by an all-zero key; else the 32-byte key to sign with
         self.signing_key: bytes | None = None
         self.signing_initial_timestamp = 0  # SETUP_SIGNING's, 10 us units since 2015-01-01
+        #: set by an accepted PREFLIGHT_REBOOT_SHUTDOWN: the shell replaces this vehicle by :meth:`rebooted`
+        self.reboot_requested = False
 
         self._handlers: dict[str, Callable[[Any, float, int, list[Outgoing]], None]] = {
             "HEARTBEAT": self._on_heartbeat,
@@ -373,6 +382,7 @@ class Vehicle:
             mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: self._cmd_set_mission_current,
             mavlink.MAV_CMD_DO_FENCE_ENABLE: self._cmd_fence_enable,
             mavlink.MAV_CMD_DO_SET_SAFETY_SWITCH_STATE: self._cmd_safety_switch,
+            mavlink.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: self._cmd_reboot,
         }
 
     # =====================================================================================================
@@ -447,6 +457,28 @@ class Vehicle:
         if self.mission is not None:
             return dict(self.mission.to_dict())
         return {}
+
+    def rebooted(self, now_s: float) -> Vehicle:
+        """The same boat after an autopilot reboot at ``now_s``: a new Vehicle booted where this one is.
+
+        It keeps the configuration (model, seed, physics step), every parameter value, the mission, fence and
+        rally lists and a signing key set over MAVLink; its home is where the boat now is, with the heading
+        it now has (ArduPilot sets home at the first fix after boot); it boots in ``INITIAL_MODE``, disarmed.
+        """
+        lat_deg, lon_deg = self.lat_lon_deg
+        config = dataclasses.replace(
+            self.config,
+            home_lat_deg=lat_deg,
+            home_lon_deg=lon_deg,
+            home_heading_cw_deg=self.heading_cw_deg % 360.0,
+            initial_params=self.param_values(),
+            initial_mission=self.mission_state() or None,
+        )
+        booted = Vehicle(config, now_s)
+        booted.signing_key = self.signing_key
+        booted.signing_initial_timestamp = self.signing_initial_timestamp
+        booted.params_version = self.params_version  # nothing changed: the shell need not save again
+        return booted
 
     def _restore_mission(self, manager_cls: Any, saved: Any) -> Any:
         if saved is not None:
@@ -1202,6 +1234,18 @@ class Vehicle:
             self.armed = False
             self._statustext(mavlink.MAV_SEVERITY_INFO, "Throttle disarmed")
         self._guide_now()
+        return _ACCEPTED
+
+    def _cmd_reboot(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
+        if not _finite(c.p1, c.p2, c.p3, c.p4):
+            return _DENIED
+        if c.p1 not in (1.0, 3.0):  # 0: nothing for the autopilot (param2 is a companion's), 2: shutdown
+            return _UNSUPPORTED
+        if self.armed and c.p4 != REBOOT_MAGIC_FORCE:
+            self._statustext(mavlink.MAV_SEVERITY_WARNING, "Reboot refused: disarm first")
+            return _FAILED
+        self.reboot_requested = True
+        self._statustext(mavlink.MAV_SEVERITY_INFO, "Rebooting")
         return _ACCEPTED
 
     def _cmd_condition_yaw(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
