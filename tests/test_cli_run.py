@@ -306,6 +306,39 @@ def test_setup_signing_turns_signing_on_and_an_all_zero_key_turns_it_off(gcs, ma
         stranger.close()
 
 
+def test_stream_rates_are_per_link_over_udp(gcs, mavsail_run):
+    """Two ground stations on two --out links: a 50 Hz ATTITUDE asked by one does not reach the other."""
+    from conftest import Gcs
+
+    other = Gcs()
+    try:
+        boat = mavsail_run("--out", gcs.out_url, "--out", other.out_url)
+        gcs.wait_heartbeat()
+        other.wait_heartbeat()
+        mav = mavutil.mavlink
+        ack = gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_ATTITUDE, 20_000)
+        assert ack is not None and ack.result == mavutil.mavlink.MAV_RESULT_ACCEPTED
+
+        def attitude_rate_hz(station, seconds):
+            """ATTITUDE messages per second of the boat's time, over ``seconds`` of it."""
+            first = station.recv("ATTITUDE")
+            assert first is not None
+            count, last = 0, first
+            while last.time_boot_ms - first.time_boot_ms < seconds * 1000:
+                got = station.recv("ATTITUDE", 1.0)
+                assert got is not None, "ATTITUDE stopped"
+                count, last = count + 1, got
+            return count / ((last.time_boot_ms - first.time_boot_ms) / 1000.0)
+
+        fast = attitude_rate_hz(gcs, 2.0)
+        slow = attitude_rate_hz(other, 2.0)
+        assert 40 <= fast <= 55, fast
+        assert 8 <= slow <= 12, slow
+        assert boat.stop() == 0
+    finally:
+        other.close()
+
+
 SIM = Path(__file__).resolve().parents[1] / "sim"
 
 

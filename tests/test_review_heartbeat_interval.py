@@ -1,7 +1,7 @@
 """SET_MESSAGE_INTERVAL cannot stop or slow the HEARTBEAT past 1 s; other streams still can be stopped.
 
 Found by sending SET_MESSAGE_INTERVAL(HEARTBEAT, -1): it was ACCEPTED and the boat went silent on HEARTBEAT.
-Stream rates are per boat, not per link, so one script made the boat vanish from every ground station
+With one link (or several behind one MAVProxy) one script made the boat vanish from every ground station
 (MAVProxy "link 1 down", QGroundControl "communication lost") with no way to see it again but a restart.
 """
 

@@ -103,7 +103,13 @@ class Boat:
         if len(self._by_number) != len(self.links):
             raise ValueError("link numbers of one boat must be distinct")
         self._params_version_saved = getattr(self.vehicle, "params_version", 0)
+        self._name_links()
         self._sync_sysid()
+
+    def _name_links(self) -> None:
+        set_links = getattr(self.vehicle, "set_links", None)
+        if set_links is not None:  # stream rates per link, as ArduPilot's per serial port
+            set_links([link.number for link in self.links])
 
     def _sync_sysid(self) -> None:
         sysid = int(getattr(self.vehicle, "sysid", 1))
@@ -142,6 +148,7 @@ class Boat:
     def reboot(self, now_s: float) -> None:
         """Replace the vehicle by its rebooted self (PREFLIGHT_REBOOT_SHUTDOWN); links and files stay open."""
         self.vehicle = self.vehicle.rebooted(now_s)
+        self._name_links()
         logger.info("autopilot rebooted at %.1f s (simulated)", now_s)
 
     def save_files(self, wall_now_s: float, force: bool = False) -> None:

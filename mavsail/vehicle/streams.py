@@ -2,8 +2,8 @@
 
 A stream is one message id sent every ``interval_s`` of simulated time; ``math.inf`` means off. Defaults are
 chosen so a ground station that asks for nothing still sees everything it draws (HEARTBEAT 1 Hz, ATTITUDE
-10 Hz, position and HUD 5 Hz, status 1-2 Hz). What a ground station asks for overrides them, for every link
-at once (ArduPilot keeps one set per serial port; mavsail keeps one per boat).
+10 Hz, position and HUD 5 Hz, status 1-2 Hz). What a ground station asks for overrides them on its own link:
+the vehicle keeps one table per link, as ArduPilot keeps one set (SRn_) per serial port.
 """
 
 from __future__ import annotations
@@ -81,6 +81,15 @@ class StreamTable:
         }
         # ordered so HEARTBEAT goes first when several are due together
         self._ordered = list(self.streams.values())
+
+    def copy(self) -> StreamTable:
+        """An independent table with the same intervals and due times."""
+        twin = StreamTable.__new__(StreamTable)
+        twin.streams = {
+            msg_id: Stream(st.msg_id, st.interval_s, st.next_s) for msg_id, st in self.streams.items()
+        }
+        twin._ordered = [twin.streams[st.msg_id] for st in self._ordered]
+        return twin
 
     def is_streamable(self, msg_id: int) -> bool:
         """True for the message ids this vehicle can stream."""

@@ -24,7 +24,9 @@ Behaviour where MAVLINK.md is silent (as ArduPilot Rover, unless said):
   mode that cannot arm; ``param2 = 2989`` skips them; disarming is always allowed (21196 accepted too);
 - the GCS failsafe counts heartbeats of any MAV_TYPE_GCS sender, acts only when armed and after a GCS was
   seen (``FS_GCS_ENABLE``, ``FS_GCS_TIMEOUT``, ``FS_ACTION``), and clears when a heartbeat comes back;
-- stream intervals are per boat, not per link (SET_MESSAGE_INTERVAL from one GCS changes every link's rate);
+- stream intervals are per link, as ArduPilot keeps one set per serial port: what one ground station asks
+  for (SET_MESSAGE_INTERVAL, REQUEST_DATA_STREAM) changes what its own link gets; the shell names the links
+  with :meth:`Vehicle.set_links` (until then, one set for every link);
 - ``SYSID_THISMAV`` applies at once (Rover needs a reboot); PARAM_SET echoes go to every link, refusals
   (old value + STATUSTEXT) to the sender;
 - PREFLIGHT_REBOOT_SHUTDOWN (param1 1 or 3) reboots the autopilot as SITL does: refused (FAILED) while armed
@@ -182,7 +184,7 @@ def _finite(*values: float) -> bool:
 class _Command:
     """A COMMAND_LONG or COMMAND_INT with its parameters in one shape (``x``/``y`` as degrees when global)."""
 
-    __slots__ = ("command", "p1", "p2", "p3", "p4", "p5", "p6", "p7", "is_int", "frame", "msg")
+    __slots__ = ("command", "p1", "p2", "p3", "p4", "p5", "p6", "p7", "is_int", "frame", "msg", "link")
 
     def __init__(self, msg: Any) -> None:
         self.msg = msg
@@ -194,6 +196,7 @@ class _Command:
             float(msg.param4),
         )
         self.is_int = msg.get_type() == "COMMAND_INT"
+        self.link = 0  # the link it came from
         if self.is_int:
             self.frame = int(msg.frame)
             self.p5, self.p6, self.p7 = float(msg.x), float(msg.y), float(msg.z)
@@ -332,7 +335,8 @@ class Vehicle:
         # --- failsafe, streams, parameter streaming, time
         self._gcs_last_s: float | None = None
         self.failsafe = False
-        self.streams = StreamTable(self._boot_s)
+        #: stream tables by link number; the key None (before set_links) serves every link at once
+        self._stream_tables: dict[int | None, StreamTable] = {None: StreamTable(self._boot_s)}
         self._param_queues: dict[int, tuple[int, float]] = {}  # link -> (next index, next send time)
         self._unix_offset_us: int | None = None
         # MAVLink 2 signing set over the link (SETUP_SIGNING): None = never set, the shell keeps its
@@ -458,6 +462,28 @@ class Vehicle:
             return dict(self.mission.to_dict())
         return {}
 
+    def set_links(self, link_numbers: Any) -> None:
+        """Name the shell's links, so that each gets its own stream rates (ArduPilot's SRn_ per port).
+
+        One link (or none) keeps the single table that serves every link; what was already asked for is
+        carried over to each link's table.
+        """
+        numbers = sorted({int(n) for n in link_numbers})
+        if len(numbers) <= 1:
+            return
+        template = next(iter(self._stream_tables.values()))
+        self._stream_tables = {n: template.copy() for n in numbers}
+
+    @property
+    def streams(self) -> StreamTable:
+        """The stream table of the first link (of every link, until :meth:`set_links` names several)."""
+        return next(iter(self._stream_tables.values()))
+
+    def stream_table(self, link: int) -> StreamTable:
+        """The stream table serving ``link`` (a link the shell never named is served by the first table)."""
+        table = self._stream_tables.get(link)
+        return table if table is not None else self.streams
+
     def rebooted(self, now_s: float) -> Vehicle:
         """The same boat after an autopilot reboot at ``now_s``: a new Vehicle booted where this one is.
 
@@ -544,15 +570,19 @@ class Vehicle:
         out = self._pending
         self._pending = []
         self._run_timers(now_s, out)
-        for msg_id in self.streams.due(now_s):
-            msg = self._build(msg_id, now_s)
-            if msg is not None:
-                out.append((None, msg))
+        built: dict[int, Any] = {}
+        for link, table in self._stream_tables.items():
+            for msg_id in table.due(now_s):
+                if msg_id not in built:  # built once, sent on every link it is due on
+                    built[msg_id] = self._build(msg_id, now_s)
+                msg = built[msg_id]
+                if msg is not None:
+                    out.append((link, msg))
         return out
 
     def next_deadline(self) -> float:
         """Earliest simulated time at which :meth:`poll` has something to send or do."""
-        deadline = self.streams.next_deadline()
+        deadline = min(table.next_deadline() for table in self._stream_tables.values())
         if self._pending:
             return self._last_now_s
         for _, t in self._param_queues.values():
@@ -924,7 +954,7 @@ class Vehicle:
         else:
             interval = 1.0 / rate_hz
         for msg_id in group_members(int(msg.req_stream_id)):
-            self.streams.set_interval(msg_id, interval, now_s)
+            self.stream_table(link).set_interval(msg_id, interval, now_s)
 
     def _on_ftp(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
         payload = bytes(bytearray(msg.payload))
@@ -1160,6 +1190,7 @@ class Vehicle:
         command = int(getattr(msg, "command", -1))
         try:
             cmd = _Command(msg)
+            cmd.link = link
             handler = self._commands.get(command)
             result = _UNSUPPORTED if handler is None else handler(cmd, now_s, followups)
         except Exception:
@@ -1400,16 +1431,16 @@ class Vehicle:
         if not self.streams.is_streamable(msg_id):
             return _DENIED
         if msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT and (c.p2 == -1 or c.p2 > HEARTBEAT_MAX_INTERVAL_US):
-            # stream rates are per boat: a heartbeat stopped (or slowed past a GCS's link-lost timeout) by
-            # one client would make the boat vanish from every ground station on every link
+            # a heartbeat stopped (or slowed past a GCS's link-lost timeout) makes the boat vanish from every
+            # ground station on that link, and with one stream table (one link, or before set_links) from all
             self._statustext(mavlink.MAV_SEVERITY_WARNING, "HEARTBEAT interval must be <= 1 s")
             return _DENIED
         if c.p2 == -1:
-            self.streams.set_interval(msg_id, math.inf, now_s)
+            self.stream_table(c.link).set_interval(msg_id, math.inf, now_s)
         elif c.p2 == 0:
-            self.streams.reset(msg_id, now_s)
+            self.stream_table(c.link).reset(msg_id, now_s)
         else:
-            self.streams.set_interval(msg_id, c.p2 / 1e6, now_s)
+            self.stream_table(c.link).set_interval(msg_id, c.p2 / 1e6, now_s)
         return _ACCEPTED
 
     def _cmd_get_message_interval(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
@@ -1419,7 +1450,7 @@ class Vehicle:
         if not self.streams.is_streamable(msg_id):
             interval_us = 0  # not available
         else:
-            interval = self.streams.interval_s(msg_id)
+            interval = self.stream_table(c.link).interval_s(msg_id)
             interval_us = -1 if interval == math.inf else int(round(interval * 1e6))
         out.append((-1, mavlink.MAVLink_message_interval_message(msg_id, interval_us)))
         return _ACCEPTED
