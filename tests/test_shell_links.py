@@ -276,3 +276,99 @@ def test_one_read_takes_a_bounded_number_of_datagrams_so_floods_cannot_starve_th
         link.close()
     assert len(first) == MAX_DATAGRAMS_PER_READ
     assert len(second) == 10
+
+
+def _drain(sock: socket.socket, quiet_s: float = 0.3) -> list[bytes]:
+    sock.settimeout(quiet_s)
+    got = []
+    try:
+        while True:
+            got.append(sock.recv(1000))
+    except TimeoutError:
+        pass
+    return got
+
+
+def test_impairment_values_are_checked():
+    from mavsail.shell.links import Impairment
+
+    bads = ({"loss": 1.5}, {"loss": -0.1}, {"latency_s": float("nan")}, {"jitter_s": -1.0}, {"loss": True})
+    for bad in bads:
+        with pytest.raises(ValueError):
+            Impairment(**bad)
+    assert not Impairment().active and Impairment(loss=0.1).active
+
+
+def test_impairment_loss_drops_a_seeded_share_of_datagrams_each_way(listener):
+    from mavsail.shell.links import Impairment
+
+    port = listener.getsockname()[1]
+    link = open_link(f"udpout:127.0.0.1:{port}", 0)
+    link.impair(Impairment(loss=0.3, seed=4))
+    try:
+        for _ in range(400):
+            link.send(_heartbeat())
+            time.sleep(0.0002)  # never outrun the listener's socket buffer: only the radio loses
+        out = len(_drain(listener))
+        codec = _gcs_codec()
+        received = []
+        for _ in range(40):  # in bursts the link's socket buffer holds: only the radio loses
+            for _ in range(10):
+                listener.sendto(_packet(mavlink2.MAVLink_param_request_list_message(1, 1), codec),
+                                ("127.0.0.1", link.local_port))
+            time.sleep(0.002)
+            received.extend(_read_all(link, 0.05))
+    finally:
+        link.close()
+    assert 240 <= out <= 320, out  # 70% of 400 = 280
+    assert 240 <= len(received) <= 320, len(received)
+    assert link.counters.rx_malformed == 0  # a lost datagram is not a bad one
+
+
+def test_impairment_latency_holds_datagrams_both_ways_until_released(listener):
+    from mavsail.shell.links import Impairment
+
+    port = listener.getsockname()[1]
+    link = open_link(f"udpout:127.0.0.1:{port}", 0)
+    clock = [100.0]
+    link.wall_s = lambda: clock[0]
+    link.impair(Impairment(latency_s=0.25))
+    try:
+        link.send(_heartbeat())
+        assert link.next_release_wall_s() == pytest.approx(100.25)
+        assert link.release(100.2) == [] and _drain(listener, 0.1) == []
+        assert link.release(100.25) == []  # released: the heartbeat goes out now
+        assert len(_drain(listener, 0.3)) == 1
+        clock[0] = 101.0
+        request = _packet(mavlink2.MAVLink_param_request_list_message(1, 1))
+        listener.sendto(request, ("127.0.0.1", link.local_port))
+        assert _read_all(link) == []  # arrived, but held
+        assert link.release(101.1) == []  # not yet: due at 101.25
+        got = link.release(101.25)
+    finally:
+        link.close()
+    assert [m.get_type() for m in got] == ["PARAM_REQUEST_LIST"]
+    assert link.next_release_wall_s() == float("inf")
+
+
+def test_impairment_jitter_keeps_a_tcp_stream_in_order():
+    from mavsail.shell.links import Impairment
+
+    link = open_link("tcpin:127.0.0.1:0", 0)
+    clock = [0.0]
+    link.wall_s = lambda: clock[0]
+    link.impair(Impairment(loss=0.5, jitter_s=1.0, seed=1))  # loss does not apply to a stream
+    client = socket.create_connection(("127.0.0.1", link.local_port), timeout=2.0)
+    try:
+        _read_all(link)  # accept
+        codec = _gcs_codec()
+        for seq in range(20):
+            client.sendall(_packet(mavlink2.MAVLink_mission_request_int_message(1, 1, seq, 0), codec))
+            time.sleep(0.005)
+            _read_all(link, 0.5)
+            clock[0] += 0.01
+        got = link.release(100.0)
+    finally:
+        client.close()
+        link.close()
+    assert [m.seq for m in got] == list(range(20))

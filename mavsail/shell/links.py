@@ -19,18 +19,25 @@ are dropped and counted (``rx_bad_signature``), except RADIO_STATUS, which ArduP
 
 The seam for a poor radio: each link passes every outgoing and incoming datagram through
 ``outbound_filter`` / ``inbound_filter`` (``bytes -> list[bytes]``), identity by default, so that loss,
-duplication, corruption or delay can be injected per direction without touching the protocol.
+duplication or corruption can be injected per direction without touching the protocol.
+:class:`Impairment` (``mavsail run --loss/--latency/--jitter``) uses it for loss and adds a one-way delay
+in wall time, both directions: delayed datagrams wait in the link until :meth:`Link.release`.
 """
 
 from __future__ import annotations
 
 import errno
 import hashlib
+import heapq
 import ipaddress
 import logging
+import math
+import random
 import socket
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
@@ -142,6 +149,33 @@ def _identity(data: bytes) -> list[bytes]:
     return [data]
 
 
+@dataclass(frozen=True)
+class Impairment:
+    """A poor radio on a link, both directions: datagram loss and a one-way delay with jitter (wall time).
+
+    ``loss``: probability (0..1) that a datagram is dropped, drawn independently per datagram and direction
+    (UDP only: a TCP stream loses nothing, it arrives late). ``latency_s``: one-way delay added to every
+    datagram. ``jitter_s``: a further delay drawn uniformly in [0, jitter_s] per datagram; over UDP that can
+    reorder datagrams, as a real radio does; over TCP order is kept. ``seed``: the draws repeat with it.
+    """
+
+    loss: float = 0.0
+    latency_s: float = 0.0
+    jitter_s: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name, value, top in (("loss", self.loss, 1.0), ("latency_s", self.latency_s, 10.0),
+                                 ("jitter_s", self.jitter_s, 10.0)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value <= top:
+                raise ValueError(f"{name} must be a number within 0..{top:g}, got {value!r}")
+
+    @property
+    def active(self) -> bool:
+        """True when the impairment changes anything."""
+        return self.loss > 0.0 or self.latency_s > 0.0 or self.jitter_s > 0.0
+
+
 def _new_codec(src_system: int) -> mavlink2.MAVLink:
     codec = mavlink2.MAVLink(None, srcSystem=src_system, srcComponent=1)
     codec.robust_parsing = True
@@ -183,9 +217,83 @@ class Link:
         self.counters = LinkCounters()
         self.outbound_filter: DatagramFilter = _identity
         self.inbound_filter: DatagramFilter = _identity
+        #: the wall clock delays are measured on (the loop may hand over its own)
+        self.wall_s: Callable[[], float] = time.monotonic
+        self._delay_s = 0.0
+        self._jitter_s = 0.0
+        self._rng = random.Random(0)
+        self._ordered = False  # a byte stream: delayed chunks keep their order
+        self._tie = 0  # heap tie-breaker: equal release times keep arrival order
+        self._out_queue: list[tuple[float, int, bytes]] = []
+        self._in_queue: list[tuple[float, int, Any, bytes, bool]] = []
+        self._last_release_s = -math.inf
         self._codec = _new_codec(src_system)
         self._signing_key: bytes | None = None
         self._unencodable_logged: set[str] = set()
+
+    def impair(self, impairment: Impairment) -> None:
+        """Apply ``impairment`` to everything sent and received from now on (replaces the filters)."""
+        rng = random.Random(impairment.seed * 1_000_003 + self.number)
+        self._rng = rng
+        self._delay_s, self._jitter_s = float(impairment.latency_s), float(impairment.jitter_s)
+        if impairment.loss > 0.0 and not self._ordered:
+            loss = float(impairment.loss)
+
+            def lossy(data: bytes) -> list[bytes]:
+                return [] if rng.random() < loss else [data]
+
+            self.outbound_filter = self.inbound_filter = lossy
+        else:
+            self.outbound_filter = self.inbound_filter = _identity
+
+    def _release_time(self) -> float:
+        delay = self._delay_s + (self._rng.uniform(0.0, self._jitter_s) if self._jitter_s > 0.0 else 0.0)
+        release = self.wall_s() + delay
+        if self._ordered:  # a stream cannot overtake itself
+            release = max(release, self._last_release_s)
+            self._last_release_s = release
+        return release
+
+    @property
+    def delayed(self) -> bool:
+        """True when datagrams wait in the link (a latency or jitter is set)."""
+        return self._delay_s > 0.0 or self._jitter_s > 0.0
+
+    def next_release_wall_s(self) -> float:
+        """The wall time the next delayed datagram is due (``inf`` when none waits)."""
+        first_out = self._out_queue[0][0] if self._out_queue else math.inf
+        first_in = self._in_queue[0][0] if self._in_queue else math.inf
+        return min(first_out, first_in)
+
+    def release(self, now_wall_s: float) -> list[mavlink2.MAVLink_message]:
+        """Send the delayed datagrams due by ``now_wall_s``; decode and return the received ones due."""
+        while self._out_queue and self._out_queue[0][0] <= now_wall_s:
+            self._write(heapq.heappop(self._out_queue)[2])
+        messages: list = []
+        while self._in_queue and self._in_queue[0][0] <= now_wall_s:
+            _, _, codec, data, whole = heapq.heappop(self._in_queue)
+            if self._codec_alive(codec):
+                messages.extend(self._parse(codec, data, whole_datagram=whole, filtered=True))
+        return messages
+
+    def _codec_alive(self, codec: Any) -> bool:
+        return True
+
+    def _receive(self, codec: mavlink2.MAVLink, data: bytes, whole_datagram: bool) -> list:
+        """What arrived: decoded now, or (with a delay) held until :meth:`release`; loss applies first."""
+        if not self.delayed:
+            return self._parse(codec, data, whole_datagram)
+        for chunk in self.inbound_filter(data):
+            self._tie += 1
+            heapq.heappush(self._in_queue, (self._release_time(), self._tie, codec, chunk, whole_datagram))
+        return []
+
+    def _emit(self, datagram: bytes) -> None:
+        if not self.delayed:
+            self._write(datagram)
+            return
+        self._tie += 1
+        heapq.heappush(self._out_queue, (self._release_time(), self._tie, datagram))
 
     @property
     def signing_key(self) -> bytes | None:
@@ -236,7 +344,7 @@ class Link:
         self._codec.seq = (self._codec.seq + 1) % 256
         self.counters.tx_messages += 1
         for datagram in self.outbound_filter(data):
-            self._write(datagram)
+            self._emit(datagram)
         return data
 
     def flush(self) -> None:
@@ -265,12 +373,16 @@ class Link:
     def _write(self, datagram: bytes) -> None:
         raise NotImplementedError
 
-    def _parse(self, codec: mavlink2.MAVLink, data: bytes, whole_datagram: bool) -> list:
-        """Decode ``data``; count it as malformed if any part is bad (or, for a datagram, left over)."""
+    def _parse(self, codec: mavlink2.MAVLink, data: bytes, whole_datagram: bool,
+               filtered: bool = False) -> list:
+        """Decode ``data``; count it as malformed if any part is bad (or, for a datagram, left over).
+
+        ``filtered``: ``inbound_filter`` was applied already (a delayed datagram).
+        """
         self.counters.rx_bytes += len(data)
         messages: list = []
         bad = False
-        for chunk in self.inbound_filter(data):
+        for chunk in ([data] if filtered else self.inbound_filter(data)):
             try:
                 decoded = codec.parse_buffer(chunk) or []
             except Exception as exc:  # the generated codec raises several kinds on hostile input
@@ -355,7 +467,7 @@ class UdpLink(Link):
                     logger.info("link %d (%s): ground station at %s:%d",
                                 self.number, self.address.url, *sender)
                 self._peer = sender
-            messages.extend(self._parse(self._codec, data, whole_datagram=True))
+            messages.extend(self._receive(self._codec, data, whole_datagram=True))
         return messages  # more may be waiting: the loop's next select sees them at once
 
     def _write(self, datagram: bytes) -> None:
@@ -376,6 +488,7 @@ class TcpInLink(Link):
 
     def __init__(self, address: LinkAddress, number: int, src_system: int = 1) -> None:
         super().__init__(address, number, src_system)
+        self._ordered = True
         self._listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         self._listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
@@ -429,10 +542,13 @@ class TcpInLink(Link):
             self._drop_client(sock)
             return []
         self.counters.rx_datagrams += 1
-        return self._parse(codec, data, whole_datagram=False)
+        return self._receive(codec, data, whole_datagram=False)
 
     def _codecs(self) -> list[mavlink2.MAVLink]:
         return [self._codec, *self._clients.values()]
+
+    def _codec_alive(self, codec: Any) -> bool:
+        return any(c is codec for c in self._clients.values())  # a client gone: its late bytes too
 
     def _drop_client(self, sock: socket.socket) -> None:
         self._clients.pop(sock, None)

@@ -251,6 +251,11 @@ class LiveLoop:
         self._report_sim_s = self._now_s
         self._report_slipped_s = getattr(clock, "slipped_s", 0.0)
         self._last_flush_wall_s = self._report_wall_s
+        for boat in self.boats:
+            for link in boat.links:
+                link.wall_s = wall_s  # link delays on the loop's wall clock
+        #: links holding delayed datagrams (an Impairment with a latency); the loop wakes for their releases
+        self._delayed_links = [link for boat in self.boats for link in boat.links if link.delayed]
 
     @property
     def now_s(self) -> float:
@@ -290,6 +295,10 @@ class LiveLoop:
         if wait:
             deadline_s = min(boat.vehicle.next_deadline() for boat in self.boats)
             timeout_s = min(self.clock.wall_timeout_s(deadline_s), self._max_wait_wall_s)
+            if self._delayed_links:
+                next_release = min(link.next_release_wall_s() for link in self._delayed_links)
+                if next_release < math.inf:
+                    timeout_s = max(0.0, min(timeout_s, next_release - self._wall_s()))
         try:
             readable, _, _ = select.select(socks, [], [], timeout_s)
         except (InterruptedError, ValueError):  # a socket closed under us
@@ -304,25 +313,34 @@ class LiveLoop:
                     pass
                 continue
             boat, link = self._sock_owner[sock]
-            for msg in link.read(sock):
-                self.stats.messages_in += 1
-                if boat.tlog is not None:
-                    boat.tlog.write(bytes(msg.get_msgbuf()), now_s)
-                try:
-                    replies = boat.vehicle.receive(msg, now_s, link.number)
-                except Exception:  # the contract says it never raises; a bug must not sink the boat
-                    boat.vehicle_errors += 1
-                    if boat.vehicle_errors <= 10:
-                        logger.exception("vehicle failed on %s from link %d", msg.get_type(), link.number)
-                    continue
-                self.stats.messages_out += boat.send(replies, now_s)
-                if getattr(boat.vehicle, "reboot_requested", False):
-                    boat.reboot(now_s)
+            self._deliver(boat, link, link.read(sock), now_s)
+        if self._delayed_links:
+            wall_now_s = self._wall_s()
+            for boat in self.boats:
+                for link in boat.links:
+                    if link.delayed:
+                        self._deliver(boat, link, link.release(wall_now_s), now_s)
         for boat in self.boats:
             self.stats.messages_out += boat.send(boat.vehicle.poll(now_s), now_s)
             for link in boat.links:
                 link.flush()
         self._housekeeping()
+
+    def _deliver(self, boat: Boat, link: Link, messages: list[Any], now_s: float) -> None:
+        for msg in messages:
+            self.stats.messages_in += 1
+            if boat.tlog is not None:
+                boat.tlog.write(bytes(msg.get_msgbuf()), now_s)
+            try:
+                replies = boat.vehicle.receive(msg, now_s, link.number)
+            except Exception:  # the contract says it never raises; a bug must not sink the boat
+                boat.vehicle_errors += 1
+                if boat.vehicle_errors <= 10:
+                    logger.exception("vehicle failed on %s from link %d", msg.get_type(), link.number)
+                continue
+            self.stats.messages_out += boat.send(replies, now_s)
+            if getattr(boat.vehicle, "reboot_requested", False):
+                boat.reboot(now_s)
 
     def step(self, dt_s: float) -> None:
         """Lockstep: move a :class:`~mavsail.shell.clock.LockstepClock` on by ``dt_s`` and run one iteration.

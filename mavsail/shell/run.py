@@ -14,7 +14,7 @@ import math
 import signal
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,6 +22,7 @@ from typing import Any
 from mavsail import angles
 from mavsail.shell.clock import SpeedupClock
 from mavsail.shell.links import (
+    Impairment,
     Link,
     LinkAddress,
     LinkError,
@@ -131,6 +132,19 @@ def _seed_arg(text: str) -> int:
     return value
 
 
+def _ranged_arg(flag: str, low: float, high: float, unit: str) -> Callable[[str], float]:
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{flag} must be a number, got {text!r}") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"{flag} must be within {low:g}..{high:g}{unit}, got {text!r}")
+        return value
+
+    return parse
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register the flags of ``mavsail run``."""
     parser.add_argument("--out", action="append", type=_out_arg, metavar="URL",
@@ -153,8 +167,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--signing-passphrase", default=None, metavar="TEXT",
                         help="sign MAVLink 2 with the key of TEXT (in MAVProxy: `signing key TEXT`) "
                              "and drop unsigned packets")
+    parser.add_argument("--loss", type=_ranged_arg("--loss", 0.0, 100.0, " %"), default=0.0, metavar="PCT",
+                        help="a poor radio: drop PCT %% of UDP datagrams each way, on every link (default 0)")
+    parser.add_argument("--latency", type=_ranged_arg("--latency", 0.0, 10_000.0, " ms"), default=0.0,
+                        metavar="MS", help="a poor radio: delay every datagram MS ms each way (wall clock)")
+    parser.add_argument("--jitter", type=_ranged_arg("--jitter", 0.0, 10_000.0, " ms"), default=0.0,
+                        metavar="MS", help="a further random delay of 0..MS ms per datagram (UDP reorders)")
     parser.add_argument("--seed", type=_seed_arg, default=None,
-                        help="random seed for the controller noise (default: the scenario's, else 0)")
+                        help="random seed for the controller noise and the radio (default: the scenario's, "
+                             "else 0)")
     parser.add_argument("--log-level", default="INFO", type=str.upper,
                         choices=["DEBUG", "INFO", "WARNING", "ERROR"], help="logging level (default INFO)")
 
@@ -287,8 +308,12 @@ def build_boat(args: argparse.Namespace) -> tuple[Boat, list[str]]:
     tlog = None
     links: list[Link] = []
     try:
+        impairment = Impairment(loss=args.loss / 100.0, latency_s=args.latency / 1000.0,
+                                jitter_s=args.jitter / 1000.0, seed=seed)
         for number, address in enumerate(addresses):
             links.append(open_link(address, number, src_system=sysid))
+            if impairment.active:
+                links[-1].impair(impairment)
         if args.tlog is not None:
             try:
                 tlog = TlogWriter(args.tlog, epoch_unix_s=time.time())
@@ -318,6 +343,10 @@ def build_boat(args: argparse.Namespace) -> tuple[Boat, list[str]]:
     speed = f", speedup {args.speedup:g}x" if args.speedup != 1.0 else ""
     lines = [f"boat sysid {vehicle.sysid} at {home.lat_deg:.5f},{home.lon_deg:.5f} heading "
              f"{home.heading_cw_deg:g}{speed}; {hints[0]}", *hints[1:], *notes]
+    if impairment.active:
+        tcp = any(address.kind == "tcpin" for address in addresses)
+        lines.append(f"poor radio on every link: loss {args.loss:g}% each way{' (UDP only)' if tcp else ''}, "
+                     f"latency {args.latency:g} ms + jitter 0..{args.jitter:g} ms each way")
     if tlog is not None:
         earlier = f" (appended after {tlog.start_bytes} bytes of an earlier log)" if tlog.start_bytes else ""
         lines.append(f"tlog: {args.tlog}{earlier}")
