@@ -227,3 +227,19 @@ def test_polling_at_next_deadline_always_makes_progress():
         if t > 20.0:
             break
     assert t > 20.0 and vehicle.failsafe
+
+
+def test_battery_status_streams_at_1_hz_and_agrees_with_sys_status():
+    """QGroundControl 4 reads the battery from BATTERY_STATUS; its voltage is SYS_STATUS's, nothing invented."""
+    vehicle, gcs = make()
+    got = gcs.run_for(5.0)
+    batteries = [m for m in got if m.get_type() == "BATTERY_STATUS"]
+    assert 4 <= len(batteries) <= 6
+    sys_status = next(m for m in got if m.get_type() == "SYS_STATUS")
+    battery = batteries[-1]
+    assert battery.voltages[0] == sys_status.voltage_battery
+    assert battery.voltages[1:] == [65535] * 9  # cells not measured: UINT16_MAX, as the spec asks
+    assert battery.current_battery == sys_status.current_battery == -1
+    assert battery.battery_remaining == sys_status.battery_remaining == -1
+    gcs.send(M.MAVLink_request_data_stream_message(1, 1, M.MAV_DATA_STREAM_EXTRA3, 0, 0))
+    assert count(gcs.run_for(3.0), "BATTERY_STATUS") == 0  # ArduPilot's EXTRA3 group

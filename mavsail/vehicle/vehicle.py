@@ -98,6 +98,8 @@ CAPABILITIES = (
     | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
 )
 #: reported as ArduPilot 4.5.0 official (major << 24 | minor << 16 | patch << 8 | FIRMWARE_VERSION_TYPE)
+#: the autopilot battery's voltage in SYS_STATUS and BATTERY_STATUS, millivolts (a 3S pack, full)
+BATTERY_MV = 12600
 FLIGHT_SW_VERSION = (4 << 24) | (5 << 16) | (0 << 8) | mavlink.FIRMWARE_VERSION_TYPE_OFFICIAL
 
 _SENSORS = (
@@ -1670,7 +1672,16 @@ class Vehicle:
             )
         if msg_id == m.MAVLINK_MSG_ID_SYS_STATUS:
             present, enabled, health = self._sys_status_bits()
-            return m.MAVLink_sys_status_message(present, enabled, health, 50, 12600, -1, -1, 0, 0, 0, 0, 0, 0)
+            return m.MAVLink_sys_status_message(
+                present, enabled, health, 50, BATTERY_MV, -1, -1, 0, 0, 0, 0, 0, 0
+            )
+        if msg_id == m.MAVLINK_MSG_ID_BATTERY_STATUS:
+            # the autopilot's own battery, as SYS_STATUS says: 12.6 V, current and charge not measured
+            # (QGroundControl 4 draws its battery widget from this message, not from SYS_STATUS)
+            return m.MAVLink_battery_status_message(
+                0, m.MAV_BATTERY_FUNCTION_ALL, m.MAV_BATTERY_TYPE_LIPO, 32767, [BATTERY_MV] + [65535] * 9,
+                -1, -1, -1, -1, 0, m.MAV_BATTERY_CHARGE_STATE_OK,
+            )
         if msg_id == m.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW:
             return m.MAVLink_servo_output_raw_message(
                 int((now_s - self._boot_s) * 1e6) & 0xFFFFFFFF,
