@@ -175,13 +175,7 @@ def test_outbound_filter_is_the_seam_for_a_lossy_radio(listener):
     try:
         for _ in range(4):
             link.send(_heartbeat())
-        listener.settimeout(0.5)
-        received = []
-        try:
-            while True:
-                received.append(listener.recv(1000))
-        except TimeoutError:
-            pass
+        received = _drain(listener, 0.5)
     finally:
         link.close()
     assert len(sent) == 4
