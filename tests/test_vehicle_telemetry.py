@@ -230,7 +230,7 @@ def test_polling_at_next_deadline_always_makes_progress():
 
 
 def test_battery_status_streams_at_1_hz_and_agrees_with_sys_status():
-    """QGroundControl 4 reads the battery from BATTERY_STATUS; its voltage is SYS_STATUS's, nothing invented."""
+    """QGroundControl 4 reads the battery from BATTERY_STATUS: SYS_STATUS's voltage, nothing invented."""
     vehicle, gcs = make()
     got = gcs.run_for(5.0)
     batteries = [m for m in got if m.get_type() == "BATTERY_STATUS"]
