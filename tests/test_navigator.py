@@ -274,13 +274,13 @@ def test_tour_with_speed_changes_jump_loiter_and_rtl() -> None:
     circling = loiter[loiter[:, 0] > arrived_s + 20.0]
     radius = np.hypot(circling[:, 1] - 100.0, circling[:, 2] - 100.0)
     assert abs(radius.mean() - 25.0) < 2.5
-    # RTL: reaches home, says so, then circles home for ever (a boat cannot stop)
-    assert "Reached destination" in boat.texts
-    boat.run(120.0)
-    late = np.array(boat.track[-1000:])
-    assert np.all(np.hypot(late[:, 1], late[:, 2]) < 20.0 + 3.0)
-    assert nav.mission_state == MISSION_STATE_ACTIVE
-    assert boat.mode_requests == []
+    # RTL item: reaches home and says so; as Rover's verify_RTL the item is then done, and the mission with
+    # it: "Mission complete" and the MIS_DONE_BEHAVE mode (HOLD by default), on the tick of arrival
+    assert "Reached destination" in boat.texts and "Mission complete" in boat.texts
+    home_n, home_e = boat.track[-1][1], boat.track[-1][2]
+    assert math.hypot(home_n, home_e) <= 20.0 + 1.0  # on the circle round home (LOIT_RADIUS 20)
+    assert nav.mission_state == MISSION_STATE_COMPLETE
+    assert boat.mode_requests == ["HOLD"]
 
 
 def test_do_jump_for_ever_and_set_current() -> None:

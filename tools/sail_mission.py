@@ -13,7 +13,8 @@ close QGroundControl or give the boat a second ``--out``). It speaks the MAVLink
 station does (MISSION_COUNT, answer each MISSION_REQUEST_INT, MISSION_ACK), downloads the mission again to
 check the boat holds what was sent, reads WP_RADIUS, switches to AUTO, arms, and prints every
 MISSION_ITEM_REACHED and STATUSTEXT. It exits 0 when the mission is done (the boat says "Mission complete",
-or it reached a last item that never ends: NAV_RETURN_TO_LAUNCH, NAV_LOITER_UNLIM), 1 when the boat refuses,
+or it reached a last item that never ends, NAV_LOITER_UNLIM; a last NAV_RETURN_TO_LAUNCH ends on arrival, then
+the boat takes its MIS_DONE_BEHAVE mode, as ArduPilot Rover), 1 when the boat refuses,
 leaves AUTO or the ``--timeout`` passes, and 2 for a file it cannot use. The boat keeps sailing afterwards;
 plot what it did with ``tools/plot_track.py square.tlog``.
 """
@@ -35,7 +36,7 @@ ROVER_HOLD, ROVER_AUTO = 4, 10
 EXIT_FAILED, EXIT_USAGE = 1, 2
 MISSION_TYPE_MISSION = 0
 #: the last item of a mission that never completes: once it is reached the mission is done
-NEVER_ENDING = (M.MAV_CMD_NAV_RETURN_TO_LAUNCH, M.MAV_CMD_NAV_LOITER_UNLIM)
+NEVER_ENDING = (M.MAV_CMD_NAV_LOITER_UNLIM,)
 
 
 class MissionScriptError(RuntimeError):
@@ -193,7 +194,8 @@ def sail(conn, items: list, timeout_s: float, out=print) -> list[int]:
     """
     loader = mavwp.MAVWPLoader()
     nav_seqs = [seq for seq, item in enumerate(items)
-                if seq > 0 and (loader.is_location_command(item.command) or item.command in NEVER_ENDING)]
+                if seq > 0 and (loader.is_location_command(item.command)
+                                or item.command in (*NEVER_ENDING, M.MAV_CMD_NAV_RETURN_TO_LAUNCH))]
     last_seq = len(items) - 1
     ends_in_circle = items[last_seq].command in NEVER_ENDING
     if set_mode(conn, ROVER_AUTO) != M.MAV_RESULT_ACCEPTED:

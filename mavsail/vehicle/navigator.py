@@ -445,6 +445,12 @@ class Navigator:
             return None
         return task.target_n, task.target_e
 
+    @property
+    def has_pending_events(self) -> bool:
+        """True when items reached, texts or a mode request wait for the next :meth:`update` to report."""
+        ev = self._events
+        return bool(ev.reached or ev.texts or ev.current_seq is not None or ev.mode_request is not None)
+
     # ------------------------------------------------------------------ activities
     def start_mission(self, now_s: float, pose: Pose) -> bool:
         """Enter AUTO: run the mission from the current item (from item 1 if it had finished).
@@ -797,11 +803,12 @@ class Navigator:
                 self._arrive(task, now_s, pose)
             return task
         if cmd == CMD_NAV_RETURN_TO_LAUNCH:
+            # as Rover's verify_RTL: the item is done on arrival; the mission goes on to the next item, or
+            # completes (MIS_DONE_BEHAVE). The RTL *mode* circles there instead.
             tn, te = self._rtl_point(pose)
             task = self._leg_task(
-                seq, pose.north_m, pose.east_m, tn, te, self._circle_accept_m(), then="circle", now_s=now_s
+                seq, pose.north_m, pose.east_m, tn, te, self._circle_accept_m(), then="done", now_s=now_s
             )
-            task.forever = True
             task.on_arrival_text = "Reached destination"
             return task
         if cmd == CMD_NAV_SET_YAW_SPEED:
@@ -993,6 +1000,13 @@ class AutoMode(NavigatorMode):
         if not self.navigator.start_mission(now_s, self.pose()):
             raise modes_mod.ModeRefused("no mission")
 
+    def on_arm(self, now_s: float) -> None:
+        # disarmed, the boat sailed on with its rudder at trim: sail the current item from where it is now
+        super().on_arm(now_s)
+        nav = self.navigator
+        if nav.activity == "mission":
+            nav.set_current(nav.current_seq, now_s, self.pose())
+
 
 class RtlMode(NavigatorMode):
     """RTL: sail to the nearest of home and the rally points, then circle it."""
@@ -1004,6 +1018,10 @@ class RtlMode(NavigatorMode):
         super().enter(now_s)
         self.navigator.start_rtl(now_s, self.pose())
 
+    def on_arm(self, now_s: float) -> None:
+        super().on_arm(now_s)  # the leg home starts from where the boat drifted to while disarmed
+        self.navigator.start_rtl(now_s, self.pose())
+
 
 class LoiterMode(NavigatorMode):
     """LOITER: circle at ``loiter_radius_m``, centred one radius to starboard (a boat cannot stop)."""
@@ -1013,6 +1031,10 @@ class LoiterMode(NavigatorMode):
 
     def enter(self, now_s: float) -> None:
         super().enter(now_s)
+        self.navigator.start_loiter(now_s, self.pose())
+
+    def on_arm(self, now_s: float) -> None:
+        super().on_arm(now_s)  # circle beside where the boat is now, not where the mode was chosen
         self.navigator.start_loiter(now_s, self.pose())
 
 

@@ -689,9 +689,9 @@ class Vehicle:
         """One navigator update (missions, RTL, LOITER, GUIDED to a place, the fence) and its events."""
         nav = self.navigator
         changed = nav.sync(self.mission)
-        if nav.activity == "idle" and not nav.has_fence:
+        if nav.activity == "idle" and not nav.has_fence and not nav.has_pending_events:
             self._nav_ticks_left = 0
-            return  # nothing to steer or check: skip the update (HOLD, MANUAL, GUIDED by heading)
+            return  # nothing to steer, check or report: skip the update (HOLD, MANUAL, GUIDED by heading)
         # every NAVIGATOR_EVERY_TICKS ticks (10 Hz: the legs, circles and fence change slowly next to the
         # 50 Hz heading loop), and at once when what it steers changed: an upload, a new activity or item
         self._nav_ticks_left -= 1
