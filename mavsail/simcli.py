@@ -23,7 +23,11 @@ __all__ = ["ProgressBar", "add_arguments", "main", "plot_curves", "plot_sweep", 
 
 
 class ProgressBar:
-    """A one-line progress bar on stderr: call it with ``(done, total)``; it finishes the line at the end."""
+    """A one-line progress bar on stderr: call it with ``(done, total)``; it finishes the line at the end.
+
+    On a terminal the line is redrawn in place; into a file or a pipe (a CI log) it writes a plain line at
+    each tenth of the way instead, so the log holds eleven lines, not hundreds of carriage returns.
+    """
 
     def __init__(
         self, label: str, stream: TextIO | None = None, width: int = 30, enabled: bool = True
@@ -34,6 +38,9 @@ class ProgressBar:
         self.enabled = enabled
         self._start = time.monotonic()
         self._last_len = 0
+        isatty = getattr(self.stream, "isatty", None)
+        self._tty = bool(isatty()) if isatty is not None else False
+        self._last_tenth = -1
 
     def __call__(self, done: int, total: int) -> None:
         if not self.enabled or total <= 0:
@@ -43,7 +50,15 @@ class ProgressBar:
         elapsed = time.monotonic() - self._start
         eta = elapsed / frac - elapsed if frac > 0 else math.nan
         eta_text = f" eta {eta:4.0f}s" if frac < 1.0 and math.isfinite(eta) else f" {elapsed:5.1f}s"
-        line = f"\r{self.label} [{'#' * filled}{'.' * (self.width - filled)}] {frac * 100:5.1f}%{eta_text}"
+        bar = f"{self.label} [{'#' * filled}{'.' * (self.width - filled)}] {frac * 100:5.1f}%{eta_text}"
+        if not self._tty:
+            tenth = int(frac * 10)
+            if tenth > self._last_tenth:
+                self._last_tenth = tenth
+                self.stream.write(bar + "\n")
+                self.stream.flush()
+            return
+        line = "\r" + bar
         self.stream.write(line.ljust(self._last_len))
         self._last_len = len(line)
         if done >= total:

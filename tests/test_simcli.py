@@ -68,3 +68,23 @@ def test_sim_bad_file_exits_2_naming_file_and_field(tmp_path: Path) -> None:
     assert proc.returncode == 2
     assert "mavsail sim: error:" in proc.stderr and "bad.toml" in proc.stderr and "latency_s" in proc.stderr
     assert not (tmp_path / "res").exists()
+
+
+def test_progress_bar_redraws_on_a_terminal_and_writes_tenths_into_a_log() -> None:
+    import io
+
+    from mavsail.simcli import ProgressBar
+
+    class Tty(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    log, tty = io.StringIO(), Tty()
+    for stream in (log, tty):
+        bar = ProgressBar("sweep", stream=stream)
+        for done in range(0, 501):
+            bar(done, 500)
+    lines = log.getvalue().splitlines()
+    assert "\r" not in log.getvalue() and len(lines) == 11  # 0%, 10%, ..., 100%
+    assert lines[-1].startswith("sweep [") and "100.0%" in lines[-1]
+    assert tty.getvalue().count("\r") == 501 and tty.getvalue().endswith("\n")

@@ -138,7 +138,7 @@ def test_gain_changes_take_effect_on_the_running_boat():
         ("HDG_GP", math.inf, M.MAV_PARAM_TYPE_REAL32),
         ("RUDDER_LIMIT", 120.0, M.MAV_PARAM_TYPE_REAL32),
         ("SYSID_THISMAV", 0, M.MAV_PARAM_TYPE_INT16),
-        ("SYSID_THISMAV", 2.5, M.MAV_PARAM_TYPE_INT16),
+        ("SYSID_THISMAV", 256, M.MAV_PARAM_TYPE_INT16),
         ("HDG_LIM_MODE", 3, M.MAV_PARAM_TYPE_INT8),
         ("CRUISE_SPEED", 0.0, M.MAV_PARAM_TYPE_REAL32),
     ],
@@ -229,3 +229,13 @@ def test_scenario_model_values_become_the_parameters():
     vehicle = Vehicle(VehicleConfig(model=model), T0)
     values = vehicle.param_values()
     assert values["HDG_GP"] == 0.15 and values["HDG_LIM_MODE"] == 1.0
+
+
+@pytest.mark.parametrize(("sent", "stored"), [(3.9999, 4), (1.5, 1), (2.009, 2), (-0.0, 0)])
+def test_integer_parameters_round_as_ardupilot_set_float_does(sent, stored):
+    """AP_Param::set_float for an integer type adds 0.01 away from zero and truncates; -0.0 is 0."""
+    vehicle, gcs = make()
+    out = gcs.send(M.MAVLink_param_set_message(1, 1, b"FS_ACTION", sent, M.MAV_PARAM_TYPE_INT8))
+    (echo,) = [m for m in out if m.get_type() == "PARAM_VALUE"]
+    assert echo.param_value == stored and math.copysign(1.0, echo.param_value) == 1.0
+    assert vehicle.param_values()["FS_ACTION"] == stored

@@ -294,6 +294,7 @@ def build_boat(args: argparse.Namespace) -> tuple[Boat, list[str]]:
     config_kwargs: dict[str, Any] = dict(
         sysid=sysid, home_lat_deg=home.lat_deg, home_lon_deg=home.lon_deg, home_alt_m=home.alt_m,
         home_heading_cw_deg=home.heading_cw_deg % 360.0, seed=seed, initial_params=initial_params,
+        unix_time_at_boot_s=time.time(),  # a GPS's clock: SYSTEM_TIME runs on from it in simulated time
     )
     if scenario is not None:
         config_kwargs["model"] = scenario.model

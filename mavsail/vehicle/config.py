@@ -45,6 +45,9 @@ class VehicleConfig:
         Saved parameter values applied at start; bad entries are reported (log and STATUSTEXT), not fatal.
     initial_mission : Mapping or None
         A saved ``Vehicle.mission_state()`` to restore (issue 4).
+    unix_time_at_boot_s : float or None
+        The UNIX time at boot, as a GPS would give it (SYSTEM_TIME.time_unix_usec then runs on with the
+        simulated clock); None: unknown until a ground station sends SYSTEM_TIME. ``mavsail run`` sets it.
     """
 
     sysid: int = 1
@@ -57,6 +60,7 @@ class VehicleConfig:
     physics_dt_s: float = 0.005
     initial_params: Mapping[str, float] = field(default_factory=dict)
     initial_mission: Mapping[str, Any] | None = None
+    unix_time_at_boot_s: float | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.sysid, bool) or not isinstance(self.sysid, int) or not 1 <= self.sysid <= 255:
@@ -86,5 +90,8 @@ class VehicleConfig:
         if not isinstance(self.initial_params, Mapping):
             raise ValueError("initial_params must be a mapping of parameter name to value")
         object.__setattr__(self, "initial_params", MappingProxyType(dict(self.initial_params)))
+        t = self.unix_time_at_boot_s
+        if t is not None and (isinstance(t, bool) or not isinstance(t, (int, float)) or not 0 < t < 1e11):
+            raise ValueError(f"unix_time_at_boot_s must be a UNIX time in seconds or None, got {t!r}")
         if self.initial_mission is not None and not isinstance(self.initial_mission, Mapping):
             raise ValueError("initial_mission must be a mapping (a saved Vehicle.mission_state()) or None")

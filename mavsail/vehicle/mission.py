@@ -467,6 +467,8 @@ class MissionManager:
         # grows with every change of any list or of home: one integer to compare for "anything new?"
         self.serial = 0
         self._upload: _Upload | None = None
+        #: the mission's MISSION_STATE_* (the navigator's), for the MISSION_CURRENT this manager sends itself
+        self.mission_state_source: Callable[[], int] | None = None
         self._done: _Done | None = None
         self.current_seq = 0
         self.on_set_current: Callable[[int], bool] | None = None
@@ -828,6 +830,10 @@ class MissionManager:
         mission_type = msg.mission_type
         if mission_type not in MISSION_TYPES:
             return [self._ack(msg, link, mission_type, mavlink.MAV_MISSION_UNSUPPORTED)]
+        up = self._upload
+        if up is not None and up.mission_type == mission_type:
+            # as ArduPilot's MissionItemProtocol: no download of a list while it is being received
+            return [self._ack(msg, link, mission_type, mavlink.MAV_MISSION_DENIED)]
         sysid, compid = self._sender(msg)
         return [
             (
@@ -890,7 +896,8 @@ class MissionManager:
             text = f"Mission item {msg.seq} does not exist"
             warning = mavlink.MAVLink_statustext_message(mavlink.MAV_SEVERITY_WARNING, text.encode(), 0, 0)
             return [(link, warning)]
-        return [(None, self.mission_current_message())]
+        state = self.mission_state_source() if self.mission_state_source is not None else 0
+        return [(None, self.mission_current_message(state))]
 
     def event_messages(self, nav_output: Any, mission_state: int = 0) -> list[Outgoing]:
         """Build the messages for a navigator's events, all to every link (None).

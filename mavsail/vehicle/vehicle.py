@@ -76,6 +76,10 @@ STATUSTEXT_MAX_CHUNKS = 4
 HEARTBEAT_MAX_INTERVAL_US = 1_000_000
 
 ARM_MAGIC_FORCE = 2989
+#: modes whose entry puts the speed back to CRUISE_SPEED (Rover: AUTO, GUIDED, RTL, LOITER)
+_DEFAULT_SPEED_MODES = frozenset(
+    modes_mod.ROVER_MODE_NUMBERS[name] for name in ("AUTO", "GUIDED", "RTL", "LOITER")
+)
 #: PREFLIGHT_REBOOT_SHUTDOWN param4 that reboots even when armed (ArduPilot's GCS_MAVLINK magic number)
 REBOOT_MAGIC_FORCE = 20190226
 DISARM_MAGIC_FORCE = 21196
@@ -309,6 +313,7 @@ class Vehicle:
             self.mission.set_home(self.home_lat_deg, self.home_lon_deg, self.home_alt_m)
             self.mission.on_guided_target = self._guided_waypoint
             self.mission.on_set_current = self._mission_set_current
+            self.mission.mission_state_source = self._mission_state
             try:
                 from mavsail.vehicle.navigator import NAVIGATOR_MODES, Navigator, Pose
             except ImportError:
@@ -340,7 +345,10 @@ class Vehicle:
         #: stream tables by link number; the key None (before set_links) serves every link at once
         self._stream_tables: dict[int | None, StreamTable] = {None: StreamTable(self._boot_s)}
         self._param_queues: dict[int, tuple[int, float]] = {}  # link -> (next index, next send time)
-        self._unix_offset_us: int | None = None
+        # UNIX time (us) at boot: from the configuration (a GPS's time) or a ground station's SYSTEM_TIME
+        boot_unix = config.unix_time_at_boot_s
+        self._unix_offset_us: int | None = None if boot_unix is None else int(boot_unix * 1e6)
+        self._unix_from_gps = boot_unix is not None  # a GPS's time outranks a ground station's (AP_RTC)
         # MAVLink 2 signing set over the link (SETUP_SIGNING): None = never set, the shell keeps its
         # configured key; b"" = switched off by an all-zero key; else the 32-byte key to sign with
         self.signing_key: bytes | None = None
@@ -501,6 +509,8 @@ class Vehicle:
             home_heading_cw_deg=self.heading_cw_deg % 360.0,
             initial_params=self.param_values(),
             initial_mission=self.mission_state() or None,
+            unix_time_at_boot_s=(None if self._unix_offset_us is None
+                                 else (self._unix_offset_us + (now_s - self._boot_s) * 1e6) / 1e6),
         )
         booted = Vehicle(config, now_s)
         booted.signing_key = self.signing_key
@@ -734,9 +744,11 @@ class Vehicle:
         self._nav_ticks_left = 0
         return bool(self.navigator.set_current(seq, self.state.t_s, self._pose()))
 
+    def _mission_state(self) -> int:
+        return self.navigator.mission_state if self.navigator is not None else 0
+
     def _mission_current(self) -> Any:
-        state = self.navigator.mission_state if self.navigator is not None else 0
-        return self.mission.mission_current_message(state)
+        return self.mission.mission_current_message(self._mission_state())
 
     def _set_model(self, model: Any) -> None:
         self._model = model
@@ -896,6 +908,10 @@ class Vehicle:
         value = msg.param_value
         if params_mod.PARAM_SPECS[name].param_type == params_mod.REAL32:
             value = params_mod.tidy_real32(value)
+        elif math.isfinite(value):
+            # ArduPilot's AP_Param::set_float for an integer type: add 0.01 away from zero, truncate
+            # (3.9999 -> 4, 1.5 -> 1, -0.0 -> 0)
+            value = float(math.trunc(value + math.copysign(0.01, value)))
         reason = self.set_param(name, value, now_s)
         index = params_mod.PARAM_INDEX[name]
         spec = params_mod.PARAMS[index]
@@ -1014,7 +1030,7 @@ class Vehicle:
             )
 
     def _on_system_time(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
-        if msg.time_unix_usec > 0:
+        if msg.time_unix_usec > 0 and not self._unix_from_gps:
             self._unix_offset_us = int(msg.time_unix_usec) - int((now_s - self._boot_s) * 1e6)
 
     def _on_mission(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
@@ -1173,11 +1189,11 @@ class Vehicle:
         self._set_manual((pwm - 1500) / 500.0, now_s)
 
     def _on_manual_control(self, msg: Any, now_s: float, link: int, out: list[Outgoing]) -> None:
-        y, r = int(msg.y), int(msg.r)
-        value = y if y not in (0, 32767) else r
-        if value == 32767:  # INT16_MAX: field unused
+        # as Rover's handle_manual_control_axes: y (-1000..1000, 0 = centred) steers; r and x do not
+        y = int(msg.y)
+        if y == 32767:  # INT16_MAX: the axis is unused
             return
-        self._set_manual(value / 1000.0, now_s)
+        self._set_manual(max(-1000, min(1000, y)) / 1000.0, now_s)
 
     # =====================================================================================================
     # commands
@@ -1227,6 +1243,11 @@ class Vehicle:
             self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Mode change to {mode.name} failed: {exc}")
             return _FAILED
         self._mode = mode
+        if number in _DEFAULT_SPEED_MODES and self._speed_m_s != self._param("CRUISE_SPEED"):
+            # Rover's set_desired_speed_to_default on entering AUTO, GUIDED, RTL and LOITER: a
+            # DO_CHANGE_SPEED lasts until the next such mode change
+            if self._speed_divergence(self._param("CRUISE_SPEED")) is None:
+                self._set_speed(self._param("CRUISE_SPEED"))
         if self.navigator is not None and not isinstance(mode, self._navigator_mode_types):
             self.navigator.stop()  # a mission pauses; GUIDED starts with no target
         if self.armed:
@@ -1484,7 +1505,10 @@ class Vehicle:
     def _cmd_fence_enable(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
         if not _finite(c.p1) or c.p1 not in (0.0, 1.0):
             return _DENIED
-        self.set_param("FENCE_ENABLE", c.p1, now_s)
+        if self._param("FENCE_ENABLE") != c.p1:
+            self.set_param("FENCE_ENABLE", c.p1, now_s)
+            # tell every ground station, as a PARAM_SET echo would, so their parameter lists stay true
+            self._pending.append((None, self._param_value_msg(params_mod.PARAM_INDEX["FENCE_ENABLE"])))
         return _ACCEPTED
 
     def _cmd_mission_start(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
