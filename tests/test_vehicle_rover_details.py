@@ -3,6 +3,8 @@ SYSTEM_TIME from the boat's clock, and the mission protocol's answers around an 
 
 from __future__ import annotations
 
+import math
+
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as M
 
@@ -110,3 +112,18 @@ def test_mission_current_after_mission_set_current_carries_the_mission_state():
     (current,) = [m for m in out if m.get_type() == "MISSION_CURRENT"]
     streamed = [m for m in gcs.run_for(1.5) if m.get_type() == "MISSION_CURRENT"][-1]
     assert current.seq == 2 and current.mission_state == streamed.mission_state != M.MISSION_STATE_UNKNOWN
+
+
+def test_nav_controller_output_forgets_the_previous_modes_target_on_a_mode_change():
+    vehicle, gcs = make(home_heading_cw_deg=90.0)
+    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 5)  # LOITER: a circle 20 m to starboard
+    gcs.run_for(5.0)
+    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 0)
+    assert [m for m in gcs.run_for(1.0) if m.get_type() == "NAV_CONTROLLER_OUTPUT"][-1].wp_dist > 0
+    gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 11)  # RTL, disarmed: not the loiter circle's numbers
+    nco = [m for m in gcs.run_for(1.0) if m.get_type() == "NAV_CONTROLLER_OUTPUT"][-1]
+    assert nco.wp_dist == 0 and nco.xtrack_error == 0.0
+    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)  # armed: RTL's own target, home
+    nco = [m for m in gcs.run_for(1.0) if m.get_type() == "NAV_CONTROLLER_OUTPUT"][-1]
+    assert nco.wp_dist == pytest.approx(math.hypot(*vehicle.position_ne_m), abs=25.0)

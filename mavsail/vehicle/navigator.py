@@ -445,6 +445,11 @@ class Navigator:
             return None
         return task.target_n, task.target_e
 
+    def clear_output(self) -> None:
+        """Forget the last update's steering (a mode change): NAV_CONTROLLER_OUTPUT reads zeros until the
+        next :meth:`update`, instead of the previous mode's target."""
+        self.last_output = NavOutput(None, None, 0.0, 0.0, 0.0, 0.0)
+
     @property
     def has_pending_events(self) -> bool:
         """True when items reached, texts or a mode request wait for the next :meth:`update` to report."""

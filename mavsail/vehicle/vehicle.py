@@ -1248,8 +1248,10 @@ class Vehicle:
             # DO_CHANGE_SPEED lasts until the next such mode change
             if self._speed_divergence(self._param("CRUISE_SPEED")) is None:
                 self._set_speed(self._param("CRUISE_SPEED"))
-        if self.navigator is not None and not isinstance(mode, self._navigator_mode_types):
-            self.navigator.stop()  # a mission pauses; GUIDED starts with no target
+        if self.navigator is not None:
+            self.navigator.clear_output()  # no stale target in NAV_CONTROLLER_OUTPUT (updated when armed)
+            if not isinstance(mode, self._navigator_mode_types):
+                self.navigator.stop()  # a mission pauses; GUIDED starts with no target
         if self.armed:
             mode.on_arm(now_s)
         self._guide_now()
