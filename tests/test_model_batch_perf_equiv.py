@@ -172,3 +172,25 @@ def test_set_point_array_changed_in_place_is_seen(latencies: list[float]) -> Non
             single.step(float(sp[j]))
     for j, single in enumerate(singles):
         assert abs(batch.y1_wfn_deg[j] - single.y1_wfn_deg) < 1e-10
+
+
+@pytest.mark.parametrize("name", ["appendix_PD_paper_clamp", "sensor_PD"])
+def test_eq18_set_point_changing_at_consecutive_steps_across_the_ring_wrap(name: str) -> None:
+    """Set points that change at consecutive steps, at the first steps and where the ring wraps: each
+    change restarts the stage at t from the previous step's end-stage lag values, read again from the
+    ring (or the history at the first step), and every boat stays on its YawStepper."""
+    lat = np.array([DT, 0.0031, 0.0205, 0.047, 0.0799])  # 81 slots: the ring wraps at steps 81, 162, ...
+    model = MODELS[name]
+    batch = BatchYawStepper(model, DT, lat.size, overrides={"latency_s": lat})
+    singles = [YawStepper(model.with_controller(latency_s=float(tau)), DT) for tau in lat]
+    changes = set(range(0, 6)) | set(range(78, 86)) | set(range(160, 165))
+    sp = 180.0
+    for k in range(400):
+        if k in changes:
+            sp = 180.0 - 7.0 * (k % 5)
+        batch.step(sp)
+        for single in singles:
+            single.step(sp)
+    for j, single in enumerate(singles):
+        assert abs(batch.y1_wfn_deg[j] - single.y1_wfn_deg) < 1e-10, (j, lat[j])
+        assert abs(batch.rate_wfn_deg_s[j] - single.rate_wfn_deg_s) < 1e-9, (j, lat[j])

@@ -6,8 +6,10 @@ one column per boat, with every per-step operation done in place on preallocated
 latency for all boats the delay line is read as whole rows. With a latency per boat (Eq. (18) swept, as
 for Figure 10) each boat's lag points sit a fixed number of steps back at fixed Hermite weights, so the
 lagged values are interpolated once, when their interval is complete (one ``einsum`` over contiguous
-arrays), into a ring that each step reads with one ``np.take`` from precomputed offsets (about 1.3x
-the cost of the one-latency path, where gathering the Hermite inputs cost 3-4x). The rudder's sine is an
+arrays, written straight into the ring), and each step reads them with one ``np.take`` from flat
+indices kept in place, into the array the step then works in (about 1.5x the cost of the one-latency
+path on the benchmark's sweep of 80 lags, where gathering the Hermite inputs cost 3-4x; most of the
+difference is the gather from 80 slots of a ring larger than the cache). The rudder's sine is an
 odd polynomial with the gain and the rudder's acceleration folded into its coefficients, through
 sin(x/3) and the triple-angle formula up to 2.5 rad, ``np.sin`` beyond. A boat in the batch follows
 the same trajectory as a ``YawStepper`` with the same parameters to rounding error, a few 1e-13 deg
@@ -39,9 +41,13 @@ __all__ = [
 ]
 
 _DEG = math.pi / 180.0
-# rows of the per-boat path's stage array (each a (y1, rate) pair): the half-stage lagged rate and rate
-# slope, the right derivative at t_k, the left one at t_k+1, the state at t_k, the state at t_k+1
-_MID, _FA, _FB, _YA, _YB = range(5)
+# rows of the per-boat path's stage array (each a (y1, rate) pair): the right derivative at t_k, the left
+# one at t_k+1, the state at t_k, the state at t_k+1 (the appendix scheme keeps its t_k+1 rows elsewhere)
+_FA, _FB, _YA, _YB = range(4)
+# rows of the per-boat path's work array (its last four of six): lagged rate and y1 at t + dt/2 - tau,
+# then at t + dt - tau; each y1 row becomes the stage's error, rudder acceleration and rate slope in
+# place, so rows 0:2 are the half stage's (rate, rate slope) and rows 2:4 the end stage's
+_RH, _YH, _R1, _Y1 = range(4)
 _BOAT_FIELDS = tuple(f.name for f in dataclasses.fields(Boat))
 _ENV_FIELDS = ("wind_speed_m_s",)
 _CONTROLLER_FIELDS = ("gp", "gd", "limit_deg", "noise_std_deg", "latency_s")
@@ -224,12 +230,12 @@ class BatchYawStepper:
         A boat's lag points for the stages at t + dt/2 and t + dt lie a fixed number of intervals back,
         at a fixed position inside the interval (its latency is constant), so the cubic Hermite values
         there are computed when the interval [t_k, t_k+1] is complete, at the end of step k, from the
-        contiguous state arrays (one ``einsum``), and stored as slot k of a ring of shape ``(N, 4, n)``:
-        rows y1 and rate at the half stage, y1 and rate at the end stage. Step j then reads slot
-        j - m_i of boat i with one ``np.take`` (``mode="wrap"``: the ring is written once, and its flat
-        offsets are precomputed, so a step adds one constant to them). A step point (latency a multiple
-        of dt/2) is the end of the interval before it, weight 1, so it is read exactly, as ``YawStepper``
-        reads it.
+        contiguous state arrays, and stored as slot k of a ring of shape ``(N, 2, 2, n)``: [plan (half
+        stage, end stage), quantity (y1, rate), boat]. Step j then reads slot j - m_i of boat i with one
+        ``np.take`` (``mode="wrap"``) from flat indices kept in place (one add a step; the offsets are
+        read once a lap), straight into the work array the stage arithmetic then runs in, in place. A
+        step point (latency a multiple of dt/2) is the end of the interval before it, weight 1, so it is
+        read exactly, as ``YawStepper`` reads it.
         """
         n = self._n
         # the weights as YawStepper's _lag_plan computes them (the same operations, so the same bits)
@@ -240,34 +246,44 @@ class BatchYawStepper:
         _, w0 = self._hermite_per_boat(u, points_at_b=False)
         slots = int(m.max()) + 1
         self._slots = slots
-        # the ring's values from the stage rows (see _MID.._YB): Hermite weights against (f_a, f_b, y_a, y_b)
+        # the ring's values from the stage rows (see _FA.._YB): Hermite weights against (f_a, f_b, y_a, y_b)
         self._w4 = np.ascontiguousarray(w[[1, 3, 0, 2]])
         # appendix 5.2 (f(1) = ylag(2)): y_b = y_a + h6 (f_a + 4 rate_mid + f_b) and the same for the rate
         # with its slopes, so the interpolant is y_a plus three terms against (mid, f_a, f_b): 12 products
-        # per boat instead of 16 (wa + wb = 1 to rounding)
+        # per boat instead of 16 (wa + wb = 1 to rounding); [term, plan, boat] in the work array's order
+        # (f_a, mid, f_b), which is also the order the einsum adds the products in
         h6 = self._dt / 6.0
-        self._c3 = np.stack([4.0 * h6 * w[2], w[1] + h6 * w[2], w[3] + h6 * w[2]])
+        self._c3 = np.stack([w[1] + h6 * w[2], 4.0 * h6 * w[2], w[3] + h6 * w[2]])
         row = 4 * n
+        self._row = row
         cols = np.arange(n, dtype=np.intp)
-        self._off = np.stack([-m[q // 2] * row + q * n + cols for q in range(4)])
-        self._idx = np.empty_like(self._off)
-        # staging of the interval being completed: [row, quantity (y1, rate), boat], rows _MID.._YB
-        stage = np.zeros((5, 2, n))
+        # work rows (_RH, _YH, _R1, _Y1) from ring slot offsets (plan * 2n + quantity * n)
+        src = ((0, 1), (0, 0), (1, 1), (1, 0))
+        self._off = np.stack([-m[p] * row + (2 * p + q) * n + cols for p, q in src])
+        self._idx = self._off.copy()  # = _off + _idx_s * row, _idx_s = k % slots at step k
+        self._idx_s = 0
+        # [row (_FA.._YB), quantity (y1, rate), boat]
+        stage = np.zeros((4, 2, n))
         stage[_YA, 0] = y0
         stage[_YB, 0] = y0
         ring = np.empty((slots, 4, n))
         # history (Eq. (18)): y1 = y0, rate = 0, both derivatives 0, in every slot
-        np.einsum("cpb,cqb->pqb", self._w4, stage[_FA:], out=ring[0].reshape(2, 2, n))
+        np.einsum("cpb,cqb->pqb", self._w4, stage, out=ring[0].reshape(2, 2, n))
         ring[1:] = ring[0]
         self._ring = ring
         self._ring4 = ring.reshape(slots, 2, 2, n)
         self._ring_flat = ring.reshape(-1)
         self._stage = stage
-        self._lag_bufs = (np.empty((4, n)), np.empty((4, n)))
+        # the work array, as three (y1, rate) slope pairs of the interval [t_k, t_k+1]: (rl0, k1r) the
+        # right derivative at t_k (the appendix scheme's FSAL value), then the gathered rows _RH.._Y1
+        # that become (rlh, khr) and (rl1, k4r)
+        self._work6 = np.empty((6, n))
+        self._work = self._work6[2:]
+        # scratch: the law's two (2, n) arrays; the first is also the step's (2, n) temporary
+        self._scr4 = np.empty((2, 2, n))
         # the stage at t of the first step: y1 and rate at t - tau from the history, as YawStepper's plan 0
-        first = self._lag_bufs[1]
-        first[2] = y0 * w0[0] + 0.0 * w0[1] + y0 * w0[2] + 0.0 * w0[3]
-        first[3] = 0.0 * w0[0] + 0.0 * w0[1] + 0.0 * w0[2] + 0.0 * w0[3]
+        self._first = np.stack([y0 * w0[0] + 0.0 * w0[1] + y0 * w0[2] + 0.0 * w0[3],
+                                0.0 * w0[0] + 0.0 * w0[1] + 0.0 * w0[2] + 0.0 * w0[3]])
 
     def _hermite_per_boat(self, u: np.ndarray, points_at_b: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Intervals back ``m`` and Hermite weights ``(4, n)`` of the lag point ``u`` steps before t_k.
@@ -533,34 +549,55 @@ class BatchYawStepper:
         self._k = k + 1
 
     def _step_per_boat(self, sp: float | np.ndarray) -> None:
-        """A latency per boat: lagged values gathered from the ring of interpolated values (one take)."""
+        """A latency per boat: lagged values gathered from the ring of interpolated values (one take).
+
+        The operations are YawStepper's, in its order, on whole arrays and in place: the work rows
+        change meaning as the step goes (see ``_RH``.. ``_Y1``).
+        """
         dt = self._dt
         k = self._k
-        n = self._n
         slots = self._slots
         s = k % slots
         t = k * dt
         damp = self._damp
-        st = self._stage  # [row, quantity, boat] of the interval [t_k, t_k+1], rows _MID.._YB
-        y, r = st[_YA, 0], st[_YA, 1]
-        lag = self._lag_bufs[k & 1]  # rows: y1, rate at t + dt/2 - tau; y1, rate at t + dt - tau
-        np.add(self._off, s * 4 * n, out=self._idx)
-        self._ring_flat.take(self._idx, out=lag, mode="wrap")
+        st = self._stage  # [row, quantity, boat], rows _FA.._YB
+        ya = st[_YA]
+        fa = st[_FA] if self._sensor else self._work6[0:2]
+        # the ring's flat indices for slot s: one step on from the last step's, or recomputed
+        idx = self._idx
+        if s != self._idx_s:
+            if s == self._idx_s + 1:
+                idx += self._row
+            else:
+                np.add(self._off, s * self._row, out=idx)
+            self._idx_s = s
+        w = self._work
+        self._ring_flat.take(idx, out=w, mode="wrap")
         if not self._same_setpoint(sp):
-            # the stage at t sees the previous step's end-stage lag point; its law is recomputed
-            prev = self._lag_bufs[(k & 1) ^ 1]
-            e0 = self._error(sp, prev[2], prev[3], self._buf["e"])
-            a0 = self._law_accel(e0, self._noise_at(t), self._buf["tmp"])
-            rate0 = r if self._sensor else prev[3]
-            np.copyto(st[_FA, 0], rate0)
-            np.multiply(rate0, damp, out=self._buf["t4"])
-            np.subtract(a0, self._buf["t4"], out=st[_FA, 1])
-        acc = self._law_2stages(sp, t, lag[0::2], lag[1::2])
-        ah, a1 = acc[0], acc[1]
-        rlh, rl1 = lag[1], lag[3]
+            self._restart_stage(sp, k, t, fa)
+        # the two stages' errors, then their rudder accelerations, in the y1 rows (in place)
+        y_seen, rate_seen = w[_YH::2], w[_RH::2]
+        scr = self._scr4
+        t2 = scr[0]
+        np.subtract(sp, y_seen, out=y_seen)
+        if self._has_gd:
+            np.multiply(rate_seen, self._gd, out=t2)
+            y_seen -= t2
+        xh = self._noise_at(t + 0.5 * dt)
+        x1 = self._noise_at(t + dt)
+        if xh is not None and xh is not x1:  # a new draw between the two stages
+            self._x2[0] = xh
+            self._x2[1] = x1
+            xh = self._x2
+        # copysign's MATLAB sign(0) fix-up reads the error after writing: the paper clamp with noise
+        # writes elsewhere
+        acc_out = self._a2 if (self._mode == "paper" and xh is not None) else y_seen
+        acc = self._law_accel(y_seen, xh, acc_out, (scr[0], scr[1]))
         h6 = dt / 6.0
         if self._sensor:
-            k1r = st[_FA, 1]
+            ah, a1 = acc[0], acc[1]
+            y, r = ya[0], ya[1]
+            k1r = fa[1]
             k2y = r + 0.5 * dt * k1r
             k2r = ah - damp * k2y
             k3y = r + 0.5 * dt * k2r
@@ -572,40 +609,51 @@ class BatchYawStepper:
             np.copyto(st[_FB, 0], st[_YB, 1])
             np.subtract(a1, damp * st[_YB, 1], out=st[_FB, 1])
             # the interval [t_k, t_k+1] is complete: its lag values, into slot s of the ring
-            np.einsum("cpb,cqb->pqb", self._w4, st[_FA:], out=self._ring4[s])
+            np.einsum("cpb,cqb->pqb", self._w4, st, out=self._ring4[s])
+            np.copyto(ya, st[_YB])
+            np.copyto(fa, st[_FB])
         else:
-            # appendix 5.2: f(1) = ylag(2), drag on ylag(2); YawStepper's order of operations
-            tmp = self._buf["tmp"]
-            rl0, k1r = st[_FA, 0], st[_FA, 1]
-            np.multiply(rl1, damp, out=tmp)
-            np.subtract(a1, tmp, out=st[_FB, 1])  # k4r, the left derivative at t + dt
-            np.multiply(rlh, damp, out=tmp)
-            np.subtract(ah, tmp, out=st[_MID, 1])  # khr, the half stage's rate slope
-            np.copyto(st[_MID, 0], rlh)
-            np.copyto(st[_FB, 0], rl1)
-            # y_new = y + h6 * (rl0 + 4 rlh + rl1)
-            np.multiply(rlh, 4.0, out=tmp)
-            tmp += rl0
-            tmp += rl1
-            tmp *= h6
-            np.add(y, tmp, out=st[_YB, 0])
-            # r_new = r + h6 * (k1r + 4 khr + k4r)
-            np.multiply(st[_MID, 1], 4.0, out=ah)
-            ah += k1r
-            ah += st[_FB, 1]
-            ah *= h6
-            np.add(r, ah, out=st[_YB, 1])
-            # the interval [t_k, t_k+1] is complete: its lag values, into slot s of the ring
+            # appendix 5.2: f(1) = ylag(2), drag on ylag(2); YawStepper's order of operations. The rate
+            # slopes khr = ah - damp rlh and k4r = a1 - damp rl1 replace the accelerations, so the work
+            # rows are (rlh, khr) = the half stage's (y1, rate) slopes, (rl1, k4r) = the left
+            # derivative at t + dt; fa holds (rl0, k1r), the right derivative at t
+            np.multiply(rate_seen, damp, out=t2)
+            np.subtract(acc, t2, out=y_seen)
+            mid, fb = w[0:2], w[2:4]
+            # the interval [t_k, t_k+1] is complete: its lag values, into slot s of the ring, as
+            # y_a + c_mid mid + c_a f_a + c_b f_b for both plans and both quantities at once
             ring_s = self._ring4[s]
-            np.einsum("jpb,jqb->pqb", self._c3, st[_MID:_YA], out=ring_s)
-            np.add(ring_s, st[_YA], out=ring_s)
-        # the new state and its left derivative become the next interval's start (FSAL: the right
-        # derivative at t_k+1 is the left one while the set point holds)
-        np.copyto(st[_YA], st[_YB])
-        np.copyto(st[_FA], st[_FB])
+            np.einsum("jpb,jqb->pqb", self._c3, self._work6.reshape(3, 2, -1), out=ring_s)
+            ring_s += ya
+            # (y, r) += h6 * (4 (rlh, khr) + (rl0, k1r) + (rl1, k4r))
+            np.multiply(mid, 4.0, out=t2)
+            t2 += fa
+            t2 += fb
+            t2 *= h6
+            ya += t2
+            # FSAL: the right derivative at t_k+1 is the left one while the set point holds
+            np.copyto(fa, fb)
         self._cache = True
         self._cache_sp = sp
         self._k = k + 1
+
+    def _restart_stage(self, sp: float | np.ndarray, k: int, t: float, fa: np.ndarray) -> None:
+        """The stage at t for a new set point: the law at the previous step's end-stage lag point.
+
+        At the first step that point is the history's (plan 0); later it is the previous step's gather,
+        read again from the ring (its slot is not written before this step ends).
+        """
+        if k == 0:
+            y_prev, r_prev = self._first
+        else:
+            prev = self._ring_flat.take(self._idx[_R1:] - self._row, mode="wrap")
+            r_prev, y_prev = prev[0], prev[1]
+        e0 = self._error(sp, y_prev, r_prev, self._buf["e"])
+        a0 = self._law_accel(e0, self._noise_at(t), self._buf["tmp"])
+        rate0 = self._stage[_YA, 1] if self._sensor else r_prev
+        np.copyto(fa[0], rate0)
+        np.multiply(rate0, self._damp, out=self._buf["t4"])
+        np.subtract(a0, self._buf["t4"], out=fa[1])
 
     def _step_nodelay(self, sp: float | np.ndarray) -> None:
         """tau == 0 for every boat: classical RK4, the controller sees each stage state (in place)."""
