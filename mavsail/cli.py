@@ -54,7 +54,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 def _parser(registered: Collection[str]) -> argparse.ArgumentParser:
     from mavsail import __version__
 
-    parser = _OneLineErrors(prog="mavsail", description=__doc__.splitlines()[0])
+    parser = _OneLineErrors(prog="mavsail", description=__doc__.splitlines()[0].replace("``", "`"))
     parser.add_argument("--version", action="version", version=f"mavsail {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True

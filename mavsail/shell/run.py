@@ -229,7 +229,7 @@ def load_live_scenario(spec: Path | str) -> LoadedScenario:
         model, what = scenario.curves[0].model, f"{scenario.name}"
     else:
         model, what = scenario.model, f"{scenario.name} (base model; curves: {', '.join(labels)})"
-    heading_cw_deg = angles.y1_wfn_to_heading_cw_deg(scenario.y1_0_wfn_deg)
+    heading_cw_deg = angles.y1_wfn_to_heading_cw_deg(scenario.y1_0_wfn_deg) % 360.0 + 0.0  # never "-0"
     return LoadedScenario(model=model, heading_cw_deg=heading_cw_deg, seed=scenario.seed,
                           description=f"scenario {what}: {scenario.title}")
 
