@@ -465,14 +465,17 @@ class BatchYawStepper:
         else:
             for i in (0, 1):
                 self._error(sp, y_seen[i], rate_seen[i], err[i])  # type: ignore[index]
-        dt = self._dt
-        xh = self._noise_at(t + 0.5 * dt)
-        x1 = self._noise_at(t + dt)
+        return self._law_accel(err, self._noise_2stages(t), self._a2, (self._t2, self._s2))
+
+    def _noise_2stages(self, t: float) -> np.ndarray | None:
+        """The noise at the stages t + dt/2 and t + dt: None, one shared draw, or both rows of ``_x2``."""
+        xh = self._noise_at(t + 0.5 * self._dt)
+        x1 = self._noise_at(t + self._dt)
         if xh is not None and xh is not x1:  # a new draw between the two stages
             self._x2[0] = xh
             self._x2[1] = x1
             xh = self._x2
-        return self._law_accel(err, xh, self._a2, (self._t2, self._s2))
+        return xh
 
     def _step_history(self, sp: float | np.ndarray) -> None:
         """One latency for every boat: the lagged values are whole rows of the delay line."""
@@ -583,12 +586,7 @@ class BatchYawStepper:
         if self._has_gd:
             np.multiply(rate_seen, self._gd, out=t2)
             y_seen -= t2
-        xh = self._noise_at(t + 0.5 * dt)
-        x1 = self._noise_at(t + dt)
-        if xh is not None and xh is not x1:  # a new draw between the two stages
-            self._x2[0] = xh
-            self._x2[1] = x1
-            xh = self._x2
+        xh = self._noise_2stages(t)
         # copysign's MATLAB sign(0) fix-up reads the error after writing: the paper clamp with noise
         # writes elsewhere
         acc_out = self._a2 if (self._mode == "paper" and xh is not None) else y_seen

@@ -273,20 +273,24 @@ class Link:
         while self._in_queue and self._in_queue[0][0] <= now_wall_s:
             _, _, codec, data, whole = heapq.heappop(self._in_queue)
             if self._codec_alive(codec):
-                messages.extend(self._parse(codec, data, whole_datagram=whole, filtered=True))
+                messages.extend(self._parse(codec, data, whole_datagram=whole))
         return messages
 
     def _codec_alive(self, codec: Any) -> bool:
         return True
 
     def _receive(self, codec: mavlink2.MAVLink, data: bytes, whole_datagram: bool) -> list:
-        """What arrived: decoded now, or (with a delay) held until :meth:`release`; loss applies first."""
-        if not self.delayed:
-            return self._parse(codec, data, whole_datagram)
+        """What arrived, through ``inbound_filter``: decoded now, or (delayed) held until :meth:`release`."""
+        self.counters.rx_bytes += len(data)
+        messages: list = []
         for chunk in self.inbound_filter(data):
-            self._tie += 1
-            heapq.heappush(self._in_queue, (self._release_time(), self._tie, codec, chunk, whole_datagram))
-        return []
+            if self.delayed:
+                self._tie += 1
+                entry = (self._release_time(), self._tie, codec, chunk, whole_datagram)
+                heapq.heappush(self._in_queue, entry)
+            else:
+                messages.extend(self._parse(codec, chunk, whole_datagram))
+        return messages
 
     def _emit(self, datagram: bytes) -> None:
         if not self.delayed:
@@ -373,38 +377,32 @@ class Link:
     def _write(self, datagram: bytes) -> None:
         raise NotImplementedError
 
-    def _parse(self, codec: mavlink2.MAVLink, data: bytes, whole_datagram: bool,
-               filtered: bool = False) -> list:
-        """Decode ``data``; count it as malformed if any part is bad (or, for a datagram, left over).
-
-        ``filtered``: ``inbound_filter`` was applied already (a delayed datagram).
-        """
-        self.counters.rx_bytes += len(data)
+    def _parse(self, codec: mavlink2.MAVLink, data: bytes, whole_datagram: bool) -> list:
+        """Decode ``data``; count it as malformed if any part is bad (or, for a datagram, left over)."""
         messages: list = []
         bad = False
-        for chunk in ([data] if filtered else self.inbound_filter(data)):
-            try:
-                decoded = codec.parse_buffer(chunk) or []
-            except Exception as exc:  # the generated codec raises several kinds on hostile input
-                logger.debug("link %d: undecodable data (%s)", self.number, exc)
-                decoded = []
-                bad = True
-                _reset_parser(codec)
-            for msg in decoded:
-                if isinstance(msg, mavlink2.MAVLink_bad_data):
-                    if msg.reason == "Invalid signature":
-                        self.counters.rx_bad_signature += 1
-                    else:
-                        bad = True
-                    continue
-                if isinstance(msg, mavlink2.MAVLink_unknown):
-                    # an id outside the dialect: its CRC cannot be checked, so nothing in it is trusted
-                    self.counters.rx_unknown += 1
-                    continue
-                messages.append(msg)
-            if whole_datagram and codec.buf_len() > 0:
-                bad = True  # a truncated packet: a datagram never continues in the next one
-                _reset_parser(codec)
+        try:
+            decoded = codec.parse_buffer(data) or []
+        except Exception as exc:  # the generated codec raises several kinds on hostile input
+            logger.debug("link %d: undecodable data (%s)", self.number, exc)
+            decoded = []
+            bad = True
+            _reset_parser(codec)
+        for msg in decoded:
+            if isinstance(msg, mavlink2.MAVLink_bad_data):
+                if msg.reason == "Invalid signature":
+                    self.counters.rx_bad_signature += 1
+                else:
+                    bad = True
+                continue
+            if isinstance(msg, mavlink2.MAVLink_unknown):
+                # an id outside the dialect: its CRC cannot be checked, so nothing in it is trusted
+                self.counters.rx_unknown += 1
+                continue
+            messages.append(msg)
+        if whole_datagram and codec.buf_len() > 0:
+            bad = True  # a truncated packet: a datagram never continues in the next one
+            _reset_parser(codec)
         if bad:
             self.counters.rx_malformed += 1
             logger.debug("link %d: dropped malformed data (%d bytes)", self.number, len(data))

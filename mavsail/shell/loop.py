@@ -254,8 +254,9 @@ class LiveLoop:
         for boat in self.boats:
             for link in boat.links:
                 link.wall_s = wall_s  # link delays on the loop's wall clock
-        #: links holding delayed datagrams (an Impairment with a latency); the loop wakes for their releases
-        self._delayed_links = [link for boat in self.boats for link in boat.links if link.delayed]
+        #: (boat, link) of the links holding delayed datagrams (an Impairment with a latency); the loop wakes
+        #: for their releases
+        self._delayed = [(boat, link) for boat in self.boats for link in boat.links if link.delayed]
 
     @property
     def now_s(self) -> float:
@@ -295,8 +296,8 @@ class LiveLoop:
         if wait:
             deadline_s = min(boat.vehicle.next_deadline() for boat in self.boats)
             timeout_s = min(self.clock.wall_timeout_s(deadline_s), self._max_wait_wall_s)
-            if self._delayed_links:
-                next_release = min(link.next_release_wall_s() for link in self._delayed_links)
+            if self._delayed:
+                next_release = min(link.next_release_wall_s() for _, link in self._delayed)
                 if next_release < math.inf:
                     timeout_s = max(0.0, min(timeout_s, next_release - self._wall_s()))
         try:
@@ -314,12 +315,10 @@ class LiveLoop:
                 continue
             boat, link = self._sock_owner[sock]
             self._deliver(boat, link, link.read(sock), now_s)
-        if self._delayed_links:
+        if self._delayed:
             wall_now_s = self._wall_s()
-            for boat in self.boats:
-                for link in boat.links:
-                    if link.delayed:
-                        self._deliver(boat, link, link.release(wall_now_s), now_s)
+            for boat, link in self._delayed:
+                self._deliver(boat, link, link.release(wall_now_s), now_s)
         for boat in self.boats:
             self.stats.messages_out += boat.send(boat.vehicle.poll(now_s), now_s)
             for link in boat.links:
