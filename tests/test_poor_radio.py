@@ -6,6 +6,7 @@ mission protocols retry, still downloads every parameter and uploads and lists a
 
 from __future__ import annotations
 
+import re
 import time
 from pathlib import Path
 
@@ -43,6 +44,19 @@ def test_bad_radio_flags_exit_2_with_one_line(flags):
     assert result.stderr.strip().count("\n") == 0 and flags[0] in result.stderr, result.stderr
 
 
+def retype_until(mavproxy: MavProxy, line: str, pattern: str, wait_s: float, tries: int = 6) -> None:
+    """Type ``line`` until MAVProxy prints ``pattern`` (searched in what it prints after each try)."""
+    for _ in range(tries):
+        start = len(mavproxy.lines)
+        mavproxy.type(line)
+        deadline = time.monotonic() + wait_s
+        while time.monotonic() < deadline:
+            if any(re.search(pattern, text) for _, text in mavproxy.lines[start:]):
+                return
+            time.sleep(0.05)
+    raise AssertionError(f"{line!r}: MAVProxy never printed {pattern!r}; output:\n{mavproxy.output}")
+
+
 @pytest.mark.client
 def test_mavproxy_gets_params_and_a_route_through_twenty_percent_loss(tmp_path, mavsail_run):
     port = _free_udp_port()
@@ -53,18 +67,12 @@ def test_mavproxy_gets_params_and_a_route_through_twenty_percent_loss(tmp_path, 
         mavproxy.wait_for(r"online system 1", 20)
         _, m = mavproxy.wait_for(r"Received (\d+) parameters", 30)
         assert int(m.group(1)) == 34, mavproxy.output  # every one, despite the losses
-        mavproxy.type(f"wp load {MISSIONS / 'square.waypoints'}")
-        mavproxy.wait_for(r"Got MISSION_ACK: TYPE_MISSION: ACCEPTED", 40)
-        # MAVProxy re-requests lost items but not a lost MISSION_REQUEST_LIST or MISSION_COUNT (one in three
-        # at 20% each way): type `wp list` again, as a person at the prompt would, when nothing starts
-        for _ in range(8):
-            mavproxy.type("wp list")
-            try:
-                mavproxy.wait_for(r"Requesting 5 waypoints", 3)
-                break
-            except AssertionError:
-                continue
-        mavproxy.wait_for(r"Saved 5 waypoints", 40)
+        # MAVProxy answers re-requested items, but does not repeat a lost MISSION_COUNT, nor resend its last
+        # item when the boat's final MISSION_ACK is lost; nor does it repeat a lost MISSION_REQUEST_LIST.
+        # So type the command again, as a person at the prompt would, when nothing comes of it
+        retype_until(mavproxy, f"wp load {MISSIONS / 'square.waypoints'}",
+                     r"Got MISSION_ACK: TYPE_MISSION: ACCEPTED", 10)
+        retype_until(mavproxy, "wp list", r"Saved 5 waypoints", 10)
         assert boat.stop() == 0
     finally:
         mavproxy.close()
