@@ -164,6 +164,26 @@ def test_a_broken_saved_mission_is_reported_not_fatal():
     assert vehicle.mission.count(0) <= 1
 
 
+def test_one_bad_saved_list_costs_that_list_only():
+    """Mission, fence and rally are restored each on its own (ArduPilot keeps them apart): a bad item in the
+    saved mission leaves the fence and rally whole, and says what was not restored."""
+    vehicle, gcs = make()
+    upload(gcs, SQUARE_NE)
+    fence = [(60, -60), (60, 60), (-60, 60), (-60, -60)]
+    upload(gcs, fence, mission_type=1, command=M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION)
+    upload(gcs, [(30, 30)], mission_type=2, command=M.MAV_CMD_NAV_RALLY_POINT)
+    saved = vehicle.mission_state()
+    assert vehicle.mission_restore_problems == []
+    assert Vehicle(VehicleConfig(initial_mission=saved), 0.0).mission_restore_problems == []
+    saved["lists"]["mission"][2]["command"] = 999  # not a command the boat knows
+    again = Vehicle(VehicleConfig(initial_mission=saved), 0.0)
+    assert again.mission.count(1) == 4 and again.mission.count(2) == 1
+    assert again.mission.count(0) <= 1  # home only
+    assert len(again.mission_restore_problems) == 1 and "mission" in again.mission_restore_problems[0]
+    texts = [m.text for _, m in again.poll(0.0) if m.get_type() == "STATUSTEXT"]
+    assert any("not restored" in t for t in texts), texts
+
+
 def test_gcs_failsafe_with_rtl_action_returns_home():
     vehicle, gcs = make()
     gcs.send(M.MAVLink_param_set_message(1, 1, b"FS_GCS_ENABLE", 1, M.MAV_PARAM_TYPE_INT8))

@@ -582,8 +582,20 @@ class MissionManager:
         }
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any], sysid: int = 1, compid: int = 1) -> MissionManager:
-        """Rebuild a manager from :meth:`to_dict` output; raises MissionError for anything malformed."""
+    def from_dict(
+        cls,
+        data: Mapping[str, Any],
+        sysid: int = 1,
+        compid: int = 1,
+        problems: list[str] | None = None,
+    ) -> MissionManager:
+        """Rebuild a manager from :meth:`to_dict` output; raises MissionError for anything malformed.
+
+        With a ``problems`` list, each of the three lists stands on its own, as ArduPilot keeps mission,
+        fence and rally in separate storage: a list that cannot be restored is left empty, one line saying
+        why is appended to ``problems``, and the others are restored. Without it, any fault raises. A store
+        that is not a mavsail store at all (or has a bad home) always raises.
+        """
         if not isinstance(data, Mapping) or data.get("format") != 1:
             raise MissionError("not a mavsail mission store (format 1)")
         manager = cls(sysid=sysid, compid=compid)
@@ -592,18 +604,32 @@ class MissionManager:
             raise MissionError("mission store 'lists' must be a mapping")
         unknown = set(lists) - set(_TYPE_NAMES.values())
         if unknown:
-            raise MissionError(f"unknown mission list(s): {sorted(unknown)}")
+            message = f"unknown mission list(s) {sorted(unknown)} ignored"
+            if problems is None:
+                raise MissionError(message)
+            problems.append(message)
         home = data.get("home")
         if home is not None:
             item = MissionItem.from_dict(home)
             manager.set_home(item.lat_deg, item.lon_deg, item.z)
         for mission_type, name in _TYPE_NAMES.items():
             raw = lists.get(name, [])
-            if not isinstance(raw, list):
-                raise MissionError(f"mission list {name!r} must be a list")
-            items = [MissionItem.from_dict(d) for d in raw]
-            if items:
-                manager.replace(mission_type, items)
+            try:
+                if not isinstance(raw, list):
+                    raise MissionError(f"mission list {name!r} must be a list")
+                items = []
+                for seq, entry in enumerate(raw):
+                    try:
+                        items.append(MissionItem.from_dict(entry))
+                    except (TypeError, ValueError, KeyError) as exc:
+                        raise MissionError(f"item {seq}: {exc}") from None
+                if items:
+                    manager.replace(mission_type, items)
+            except MissionError as exc:
+                if problems is None:
+                    raise
+                count = f"{len(raw)} items" if isinstance(raw, list) else "not a list"
+                problems.append(f"saved {name} ({count}) not restored: {exc}")
         return manager
 
     # ------------------------------------------------------------------ protocol

@@ -303,6 +303,8 @@ class Vehicle:
         # --- missions and navigation (issue 4): MissionManager and Navigator, when their modules are there
         self.mission: Any = None
         self.navigator: Any = None
+        #: one line per saved list (mission, fence, rally) that could not be restored; empty when all were
+        self.mission_restore_problems: list[str] = []
         navigator_modes: tuple[type[modes_mod.Mode], ...] = ()
         try:
             from mavsail.vehicle.mission import MissionManager
@@ -519,12 +521,28 @@ class Vehicle:
         return booted
 
     def _restore_mission(self, manager_cls: Any, saved: Any) -> Any:
+        """The mission manager with what ``saved`` holds; each list it cannot restore is left empty.
+
+        Mission, fence and rally stand on their own (ArduPilot keeps them in separate storage), so one bad
+        item costs its own list only. What was not restored is said in ``mission_restore_problems``, the
+        log and a STATUSTEXT, so that the shell keeps the user's file before it saves over it.
+        """
+        self.mission_restore_problems = []
         if saved is not None:
+            problems: list[str] = []
             try:
-                return manager_cls.from_dict(dict(saved), sysid=self.sysid, compid=MAV_COMP_ID_AUTOPILOT1)
+                manager = manager_cls.from_dict(
+                    dict(saved), sysid=self.sysid, compid=MAV_COMP_ID_AUTOPILOT1, problems=problems
+                )
             except (TypeError, ValueError) as exc:  # MissionError is a ValueError
-                log.warning("saved mission not restored: %s", exc)
-                self._statustext(mavlink.MAV_SEVERITY_WARNING, "Saved mission not restored")
+                problems = [f"saved mission store not restored: {exc}"]
+                manager = None
+            self.mission_restore_problems = problems
+            for problem in problems:
+                log.warning("%s", problem)
+                self._statustext(mavlink.MAV_SEVERITY_WARNING, problem)
+            if manager is not None:
+                return manager
         return manager_cls(sysid=self.sysid, compid=MAV_COMP_ID_AUTOPILOT1)
 
     def _guided_waypoint(self, lat_deg: float, lon_deg: float) -> bool:
