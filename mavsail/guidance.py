@@ -178,6 +178,23 @@ def point_in_polygon(north_m: float, east_m: float, vertices: Sequence[tuple[flo
     return inside
 
 
+def distance_to_polygon_edge_m(
+    north_m: float, east_m: float, vertices: Sequence[tuple[float, float]]
+) -> float:
+    """Distance from the point to the nearest edge of the closed polygon of (north_m, east_m) ``vertices``."""
+    best = math.inf
+    n_vertices = len(vertices)
+    for i in range(n_vertices):
+        an, ae = vertices[i - 1]
+        bn, be = vertices[i]
+        dn, de = bn - an, be - ae
+        length2 = dn * dn + de * de
+        along = ((north_m - an) * dn + (east_m - ae) * de) / length2 if length2 > 0.0 else 0.0
+        u = min(1.0, max(0.0, along))
+        best = min(best, math.hypot(north_m - (an + u * dn), east_m - (ae + u * de)))
+    return best
+
+
 def point_in_circle(north_m: float, east_m: float, centre_n: float, centre_e: float, radius_m: float) -> bool:
     """True if the point is within ``radius_m`` of the centre."""
     return math.hypot(north_m - centre_n, east_m - centre_e) <= radius_m

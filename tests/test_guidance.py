@@ -168,3 +168,12 @@ def test_loiter_circle_radius_is_held(speed_m_s: float, radius_m: float) -> None
     bearings = np.degrees(np.arctan2(late[:, 2], late[:, 1] - 100.0))
     steps = (np.diff(bearings) + 180.0) % 360.0 - 180.0
     assert np.all(steps > 0.0)
+
+
+def test_distance_to_polygon_edge_inside_outside_and_past_a_corner():
+    square = [(0.0, 0.0), (0.0, 100.0), (100.0, 100.0), (100.0, 0.0)]
+    distance = guidance.distance_to_polygon_edge_m
+    assert distance(50.0, 50.0, square) == pytest.approx(50.0)  # inside: to the nearest edge
+    assert distance(130.0, 40.0, square) == pytest.approx(30.0)  # beyond the north side
+    assert distance(103.0, 104.0, square) == pytest.approx(5.0)  # off a corner: 3-4-5
+    assert distance(-7.0, 0.0, [(0.0, 0.0), (0.0, 0.0)]) == pytest.approx(7.0)  # a degenerate edge

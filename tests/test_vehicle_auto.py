@@ -211,6 +211,44 @@ def test_fence_breach_switches_to_rtl():
     assert vehicle.mode_name == "RTL"
 
 
+FENCE_60 = [(60, -60), (60, 60), (-60, 60), (-60, -60)]
+
+
+def _statustexts(out):
+    return [m.text for m in out if m.get_type() == "STATUSTEXT"]
+
+
+def test_arming_outside_an_enabled_fence_is_refused():
+    """AC_Fence::pre_arm_check: no arming while breaching the fence (else the boat arms and RTLs at once)."""
+    vehicle, gcs = make(home_lat_deg=50.80, home_lon_deg=-1.27)
+    # an inclusion square 60 m across, centred 1 km north of the boat
+    upload(gcs, [(n + 1000.0, e) for n, e in FENCE_60], mission_type=1,
+           command=M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION)
+    out = gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    assert result(out, M.MAV_CMD_COMPONENT_ARM_DISARM) == M.MAV_RESULT_FAILED
+    assert any("PreArm" in t and "fence" in t for t in _statustexts(out)), _statustexts(out)
+    assert not vehicle.armed
+    sys_status = [m for m in gcs.run_for(1.5) if m.get_type() == "SYS_STATUS"][-1]
+    assert not sys_status.onboard_control_sensors_health & M.MAV_SYS_STATUS_PREARM_CHECK
+    gcs.send(M.MAVLink_param_set_message(1, 1, b"FENCE_ENABLE", 0, M.MAV_PARAM_TYPE_INT8))
+    assert result(gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1), 400) == M.MAV_RESULT_ACCEPTED
+
+
+def test_a_breach_more_than_100_m_deep_holds_instead_of_rtl():
+    """Rover's fence_check: RTL only within AC_FENCE_GIVE_UP_DISTANCE (100 m) of the fence, else HOLD."""
+    vehicle, gcs = make()
+    upload(gcs, FENCE_60, mission_type=1, command=M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION)
+    gcs.command_long(M.MAV_CMD_DO_FENCE_ENABLE, 0)
+    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 4)  # HOLD: sails on north
+    gcs.run_for(60.0)
+    north_m, _ = vehicle.position_ne_m
+    assert north_m > 60.0 + 150.0  # well over 100 m outside
+    out = gcs.command_long(M.MAV_CMD_DO_FENCE_ENABLE, 1) + gcs.run_for(1.0)
+    assert vehicle.mode_name == "HOLD"
+    assert "Fence breached: HOLD" in _statustexts(out)
+
+
 def test_set_current_right_after_an_upload_while_disarmed():
     vehicle, gcs = make()
     upload(gcs, SQUARE_NE)

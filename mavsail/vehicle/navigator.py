@@ -425,6 +425,25 @@ class Navigator:
                 return True
         return False
 
+    def fence_breach_distance_m(self, north_m: float, east_m: float) -> float:
+        """How far the point is outside the fence: 0 when inside, else the deepest breach of any zone.
+
+        Outside an inclusion zone: the distance to its edge; inside an exclusion zone: the distance out of it.
+        The fence action is taken only within FENCE_GIVE_UP_M of the fence, as ArduPilot Rover does.
+        """
+        depth = 0.0
+        for poly in self._fence_incl_polys:
+            if not guidance.point_in_polygon(north_m, east_m, poly):
+                depth = max(depth, guidance.distance_to_polygon_edge_m(north_m, east_m, poly))
+        for cn, ce, r in self._fence_incl_circles:
+            depth = max(depth, math.hypot(north_m - cn, east_m - ce) - r)
+        for poly in self._fence_excl_polys:
+            if guidance.point_in_polygon(north_m, east_m, poly):
+                depth = max(depth, guidance.distance_to_polygon_edge_m(north_m, east_m, poly))
+        for cn, ce, r in self._fence_excl_circles:
+            depth = max(depth, r - math.hypot(north_m - cn, east_m - ce))
+        return depth
+
     @property
     def mission_state(self) -> int:
         """MISSION_CURRENT.mission_state: NO_MISSION, NOT_STARTED, ACTIVE, PAUSED or COMPLETE."""
@@ -926,12 +945,15 @@ class Navigator:
             return
         breached = self.fence_breached(pose.north_m, pose.east_m)
         if breached and not self._breached:
-            if p.fence_action == "REPORT":
+            action = p.fence_action
+            if action == "RTL" and self.fence_breach_distance_m(pose.north_m, pose.east_m) > FENCE_GIVE_UP_M:
+                action = "HOLD"  # Rover's fence_check: too far out to sail back in, hold instead
+            if action == "REPORT":
                 self._events.texts.append((SEVERITY_WARNING, "Fence breached"))
             else:
-                self._events.texts.append((SEVERITY_WARNING, f"Fence breached: {p.fence_action}"))
-                if not (p.fence_action == "RTL" and self.activity == "rtl"):
-                    self._events.mode_request = p.fence_action
+                self._events.texts.append((SEVERITY_WARNING, f"Fence breached: {action}"))
+                if not (action == "RTL" and self.activity == "rtl"):
+                    self._events.mode_request = action
         elif not breached and self._breached:
             self._events.texts.append((SEVERITY_INFO, "Fence breach cleared"))
         self._breached = breached
@@ -941,6 +963,9 @@ class Navigator:
         """True while the boat is outside the fence (as of the last update)."""
         return self._breached
 
+
+FENCE_GIVE_UP_M = 100.0
+"""A breach deeper than this is answered with HOLD, not RTL (ArduPilot's AC_FENCE_GIVE_UP_DISTANCE)."""
 
 _LEG_MIN_M = 0.5
 """A leg shorter than this is sailed as "head for the point" (no line to follow)."""

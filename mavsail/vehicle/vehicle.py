@@ -1283,6 +1283,11 @@ class Vehicle:
             return "GCS failsafe active"
         if not self._mode.armable:
             return f"not armable in {self._mode.name}"
+        nav = self.navigator
+        if nav is not None and self.mission is not None and self._param("FENCE_ENABLE") != 0:
+            nav.sync(self.mission)  # a fence just uploaded counts
+            if nav.has_fence and nav.fence_breached(self._north_m, self._east_m):
+                return "vehicle outside the fence"  # AC_Fence::pre_arm_check ("vehicle breaching ... fence")
         return None
 
     def _cmd_arm_disarm(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
