@@ -347,7 +347,11 @@ def test_too_many_items_is_no_space(mm: MissionManager, wire: Wire) -> None:
     "command, params, lat, frame, expected",
     [
         (M.MAV_CMD_NAV_TAKEOFF, (0, 0, 0, 0), HOME[0], 6, M.MAV_MISSION_UNSUPPORTED),
-        (M.MAV_CMD_DO_SET_SERVO, (1, 1500, 0, 0), HOME[0], 2, M.MAV_MISSION_UNSUPPORTED),
+        (999, (1, 1500, 0, 0), HOME[0], 2, M.MAV_MISSION_UNSUPPORTED),  # no such MAV_CMD
+        (M.MAV_CMD_NAV_DELAY, (-5, 0, 0, 0), 0.0, 2, M.MAV_MISSION_INVALID_PARAM1),
+        (M.MAV_CMD_NAV_DELAY, (-1, 25, 0, 0), 0.0, 2, M.MAV_MISSION_INVALID_PARAM2),  # hour 25
+        (M.MAV_CMD_CONDITION_DELAY, (math.nan, 0, 0, 0), 0.0, 2, M.MAV_MISSION_INVALID_PARAM1),
+        (M.MAV_CMD_CONDITION_DISTANCE, (-3, 0, 0, 0), 0.0, 2, M.MAV_MISSION_INVALID_PARAM1),
         (
             M.MAV_CMD_NAV_WAYPOINT,
             (0, 0, 0, 0),

@@ -81,11 +81,33 @@ FENCE_CIRCLE_COMMANDS = frozenset(
         _C.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
     }
 )
+CONDITION_COMMANDS = frozenset({_C.MAV_CMD_CONDITION_DELAY, _C.MAV_CMD_CONDITION_DISTANCE})
+"""Hold back the DO_ items after them (until a time has passed, or the boat is near its waypoint)."""
+PASSIVE_DO_COMMANDS = frozenset(
+    {
+        _C.MAV_CMD_DO_SET_RELAY,
+        _C.MAV_CMD_DO_REPEAT_RELAY,
+        _C.MAV_CMD_DO_SET_SERVO,
+        _C.MAV_CMD_DO_REPEAT_SERVO,
+        _C.MAV_CMD_DO_SET_ROI,
+        _C.MAV_CMD_DO_DIGICAM_CONFIGURE,
+        _C.MAV_CMD_DO_DIGICAM_CONTROL,
+        _C.MAV_CMD_DO_MOUNT_CONTROL,
+        _C.MAV_CMD_DO_SET_CAM_TRIGG_DIST,
+        _C.MAV_CMD_DO_AUX_FUNCTION,
+        _C.MAV_CMD_DO_GUIDED_LIMITS,
+    }
+)
+"""DO_ items a Rover mission may hold for hardware this boat has not (relays, spare servos, a camera, a
+mount): stored and sent back like any item, and passed over when the mission reaches them."""
 SUPPORTED_COMMANDS: Mapping[int, frozenset[int]] = {
     MISSION_TYPE_MISSION: NAV_POSITION_COMMANDS
+    | CONDITION_COMMANDS
+    | PASSIVE_DO_COMMANDS
     | {
         _C.MAV_CMD_NAV_RETURN_TO_LAUNCH,
         _C.MAV_CMD_NAV_SET_YAW_SPEED,
+        _C.MAV_CMD_NAV_DELAY,
         _C.MAV_CMD_CONDITION_YAW,
         _C.MAV_CMD_DO_CHANGE_SPEED,
         _C.MAV_CMD_DO_JUMP,
@@ -355,6 +377,17 @@ def check_item(item: MissionItem, mission_type: int) -> int:
             return M.MAV_MISSION_INVALID_PARAM3
         if p4 not in (0.0, 1.0):
             return M.MAV_MISSION_INVALID_PARAM4
+    elif cmd == M.MAV_CMD_NAV_DELAY:
+        if not (p1 == -1.0 or 0.0 <= p1 <= 86_400.0):
+            return M.MAV_MISSION_INVALID_PARAM1  # seconds, or -1: wait until the time of day in params 2-4
+        if p1 == -1.0 and not (0.0 <= p2 <= 23.0 and 0.0 <= p3 <= 59.0 and 0.0 <= p4 <= 59.0):
+            return M.MAV_MISSION_INVALID_PARAM2
+    elif cmd == M.MAV_CMD_CONDITION_DELAY:
+        if not 0.0 <= p1 <= 86_400.0:
+            return M.MAV_MISSION_INVALID_PARAM1  # seconds
+    elif cmd == M.MAV_CMD_CONDITION_DISTANCE:
+        if not 0.0 <= p1 <= 100_000.0:
+            return M.MAV_MISSION_INVALID_PARAM1  # metres from the next waypoint
     elif cmd == M.MAV_CMD_DO_CHANGE_SPEED:
         if not (math.isnan(p2) or -2.0 <= p2 <= 50.0):
             return M.MAV_MISSION_INVALID_PARAM2  # m/s; negative = no change

@@ -49,11 +49,13 @@ from mavsail.angles import wrap_180, wrap_360
 from mavsail.geo import LocalTangentPlane, bearing_cw_deg
 from mavsail.vehicle import modes as modes_mod
 from mavsail.vehicle.mission import (
+    CONDITION_COMMANDS,
     FENCE_CIRCLE_COMMANDS,
     FENCE_VERTEX_COMMANDS,
     MISSION_TYPE_FENCE,
     MISSION_TYPE_MISSION,
     MISSION_TYPE_RALLY,
+    PASSIVE_DO_COMMANDS,
     MissionItem,
     MissionManager,
 )
@@ -64,6 +66,8 @@ CMD_NAV_LOITER_UNLIM = 17
 CMD_NAV_LOITER_TURNS = 18
 CMD_NAV_LOITER_TIME = 19
 CMD_NAV_RETURN_TO_LAUNCH = 20
+CMD_NAV_DELAY = 93
+CMD_CONDITION_DELAY = 112
 CMD_CONDITION_YAW = 115
 CMD_DO_JUMP = 177
 CMD_DO_CHANGE_SPEED = 178
@@ -272,6 +276,9 @@ class Navigator:
         self.current_seq = 0
         self._mission_state = MISSION_STATE_NO_MISSION
         self._jumps: dict[int, int] = {}
+        #: DO_ items held back by a CONDITION_DELAY / CONDITION_DISTANCE: (condition item, when it began,
+        #: the items after it); a new navigation item drops them, as AP_Mission does
+        self._deferred: tuple[MissionItem, float, list[MissionItem]] | None = None
         self._last_dest: tuple[float, float] | None = None
         self._speed_m_s: float | None = None
         self._restart_here = False
@@ -619,6 +626,8 @@ class Navigator:
             self._restart_here = False
             self._last_dest = None
             self._begin_at(self.current_seq if 1 <= self.current_seq < len(self._items) else 1, now_s, pose)
+        if self._deferred is not None and self.activity == "mission":
+            self._release_deferred(now_s, pose)
         task = self._task
         heading = None
         nav_bearing = target_bearing = wp_dist = xtrack = 0.0
@@ -757,15 +766,25 @@ class Navigator:
     def _begin_at(self, seq: int, now_s: float, pose: Pose) -> None:
         """Start mission item ``seq``, running DO_ items and jumps until a navigation item begins."""
         items = self._items
+        # DO_ items still held back by a condition end with their navigation item, but survive that item
+        # being started again (a resume, a mode change while armed), as AP_Mission restarts its do command
+        restarted = self._deferred if self._task is not None and self._task.seq == seq else None
+        self._deferred = None
+        held: list[MissionItem] | None = None  # after a condition: the DO_ items it holds back
         for _ in range(_MAX_ITEMS_PER_ADVANCE):
             if seq >= len(items):
                 self._mission_complete()
                 return
             item = items[seq]
             cmd = item.command
-            if cmd == CMD_DO_CHANGE_SPEED:
-                if item.param2 > 0.0:
-                    self._speed_m_s = float(item.param2)
+            if cmd == CMD_DO_CHANGE_SPEED or cmd in PASSIVE_DO_COMMANDS or cmd in CONDITION_COMMANDS:
+                if held is not None:
+                    held.append(item)
+                elif cmd in CONDITION_COMMANDS:
+                    self._deferred = (item, now_s, [])
+                    held = self._deferred[2]
+                else:
+                    self._run_do(item)
                 seq += 1
                 continue
             if cmd == CMD_DO_JUMP:
@@ -786,9 +805,37 @@ class Navigator:
             self._task = task
             self._events.current_seq = seq
             self.current_seq = seq
+            if held is None and restarted is not None:
+                self._deferred = restarted
             return
         self._events.texts.append((SEVERITY_WARNING, "Mission stopped: DO_JUMP loop with no waypoint"))
         self._mission_complete()
+
+    def _run_do(self, item: MissionItem) -> None:
+        """Carry out one DO_ item: a speed change; the boat has no relay, spare servo or camera to work."""
+        if item.command == CMD_DO_CHANGE_SPEED and item.param2 > 0.0:
+            self._speed_m_s = float(item.param2)
+
+    def _release_deferred(self, now_s: float, pose: Pose) -> None:
+        """Run the DO_ items a condition held back once it holds (CONDITION_DELAY's seconds have passed,
+        or the boat is within CONDITION_DISTANCE's metres of its waypoint); a later condition holds again."""
+        while self._deferred is not None:
+            condition, since_s, held = self._deferred
+            if condition.command == CMD_CONDITION_DELAY:
+                met = now_s - since_s >= condition.param1
+            else:
+                task = self._task
+                met = task is None or task.kind != "leg" or math.hypot(
+                    task.target_n - pose.north_m, task.target_e - pose.east_m
+                ) <= condition.param1
+            if not met:
+                return
+            self._deferred = None
+            for i, item in enumerate(held):
+                if item.command in CONDITION_COMMANDS:
+                    self._deferred = (item, now_s, held[i + 1 :])
+                    break
+                self._run_do(item)
 
     def _item_task(self, seq: int, item: MissionItem, now_s: float, pose: Pose) -> _Task | None:
         p = self.params
@@ -825,6 +872,19 @@ class Navigator:
                 task.turns = float(item.param1)
             if here:
                 self._arrive(task, now_s, pose)
+            return task
+        if cmd == CMD_NAV_DELAY:
+            # Rover stops for the delay; a sailing boat cannot, so it circles where it is for that long.
+            # The time-of-day form (param1 -1) needs a clock the navigator does not have: skipped.
+            if item.param1 < 0.0:
+                return None
+            task = self._leg_task(
+                seq, pose.north_m, pose.east_m, pose.north_m, pose.east_m, p.wp_radius_m, then="circle",
+                now_s=now_s,
+            )
+            task.radius_m = p.loiter_radius_m
+            task.hold_s = float(item.param1)
+            self._arrive(task, now_s, pose)
             return task
         if cmd == CMD_NAV_RETURN_TO_LAUNCH:
             # as Rover's verify_RTL: the item is done on arrival; the mission goes on to the next item, or

@@ -1,0 +1,112 @@
+"""Mission items a Rover plan holds beyond waypoints: NAV_DELAY, CONDITION_DELAY / _DISTANCE and DO_ items for
+hardware the boat has not (DO_SET_SERVO, DO_SET_RELAY, a camera). ArduPilot stores and runs them; before, one
+of them made the whole upload fail with UNSUPPORTED, so a QGC plan with a servo item could not be loaded.
+"""
+
+from __future__ import annotations
+
+import math
+
+from pymavlink.dialects.v20 import ardupilotmega as M
+
+from mavsail.vehicle import Vehicle, VehicleConfig
+from mavsail.vehicle.harness import LockstepGcs
+
+WP = M.MAV_CMD_NAV_WAYPOINT
+
+
+def make():
+    vehicle = Vehicle(VehicleConfig(seed=3), 0.0)
+    gcs = LockstepGcs(vehicle, 0.0)
+    gcs.run_until(0.0)
+    return vehicle, gcs
+
+
+def upload(gcs, items):
+    """Upload home then ``items``: (command, (p1, p2, p3, p4), (north_m, east_m) or None); return the ack."""
+    vehicle = gcs.vehicle
+    rows = [(WP, (0, 0, 0, 0), (0.0, 0.0)), *items]
+    out = gcs.send(M.MAVLink_mission_count_message(1, 1, len(rows), 0))
+    for seq, (command, params, ne) in enumerate(rows):
+        lat, lon = vehicle.plane.to_lat_lon(*ne) if ne is not None else (0.0, 0.0)
+        frame = M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT if ne is not None else M.MAV_FRAME_MISSION
+        out = gcs.send(M.MAVLink_mission_item_int_message(
+            1, 1, seq, frame, command, 0, 1, *params, int(round(lat * 1e7)), int(round(lon * 1e7)), 0, 0))
+    (ack,) = [m for m in out if m.get_type() == "MISSION_ACK"]
+    return ack
+
+
+def sail(gcs, seconds, on_message):
+    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 10)  # AUTO
+    gcs.run_for(seconds, on_message)
+
+
+def test_a_plan_with_servo_relay_camera_and_delay_items_is_stored_and_sailed():
+    vehicle, gcs = make()
+    plan = [
+        (M.MAV_CMD_DO_SET_SERVO, (5, 1900, 0, 0), None),
+        (WP, (0, 0, 0, 0), (80.0, 0.0)),
+        (M.MAV_CMD_DO_SET_RELAY, (0, 1, 0, 0), None),
+        (M.MAV_CMD_DO_DIGICAM_CONTROL, (0, 0, 0, 0), None),
+        (M.MAV_CMD_NAV_DELAY, (20, 0, 0, 0), None),
+        (WP, (0, 0, 0, 0), (80.0, 80.0)),
+    ]
+    assert upload(gcs, plan).type == M.MAV_MISSION_ACCEPTED
+    out = gcs.send(M.MAVLink_mission_request_int_message(1, 1, 1, 0))
+    assert [m.command for m in out if m.get_type() == "MISSION_ITEM_INT"] == [M.MAV_CMD_DO_SET_SERVO]
+    reached, positions = [], []
+
+    def watch(t, m):
+        if m.get_type() == "MISSION_ITEM_REACHED":
+            reached.append((m.seq, t))
+        elif m.get_type() == "GLOBAL_POSITION_INT":
+            positions.append((t, *vehicle.position_ne_m))
+
+    sail(gcs, 120.0, watch)
+    seqs = [s for s, _ in reached]
+    assert seqs[:2] == [2, 5] and 6 in seqs, reached  # the waypoint, the delay, then the next waypoint
+    t_wp, t_delay = reached[0][1], reached[1][1]
+    assert 19.0 <= t_delay - t_wp <= 24.0, reached  # NAV_DELAY: 20 s
+    # a sailing boat cannot stop: it circles near where the delay began (within a loiter circle or two)
+    during = [(n, e) for t, n, e in positions if t_wp + 2.0 < t < t_delay]
+    assert during and max(math.hypot(n - 80.0, e) for n, e in during) < 60.0
+
+
+def test_condition_delay_holds_back_the_speed_change_that_follows_it():
+    vehicle, gcs = make()
+    cruise = vehicle.param_values()["CRUISE_SPEED"]
+    plan = [
+        (M.MAV_CMD_CONDITION_DELAY, (10, 0, 0, 0), None),
+        (M.MAV_CMD_DO_CHANGE_SPEED, (1, 2.0, -1, 0), None),
+        (WP, (0, 0, 0, 0), (400.0, 0.0)),
+    ]
+    assert upload(gcs, plan).type == M.MAV_MISSION_ACCEPTED
+    speeds = []
+    sail(gcs, 30.0, lambda t, m: speeds.append((t, m.groundspeed)) if m.get_type() == "VFR_HUD" else None)
+    assert cruise != 2.0
+    early = [v for t, v in speeds if t < 9.0]
+    late = [v for t, v in speeds if t > 14.0]
+    assert early and all(abs(v - cruise) < 0.05 for v in early), speeds
+    assert late and all(abs(v - 2.0) < 0.05 for v in late), speeds
+
+
+def test_condition_distance_waits_for_the_boat_to_near_its_waypoint():
+    vehicle, gcs = make()
+    plan = [
+        (WP, (0, 0, 0, 0), (10.0, 0.0)),
+        (M.MAV_CMD_CONDITION_DISTANCE, (60, 0, 0, 0), None),
+        (M.MAV_CMD_DO_CHANGE_SPEED, (1, 2.0, -1, 0), None),
+        (WP, (0, 0, 0, 0), (300.0, 0.0)),
+    ]
+    assert upload(gcs, plan).type == M.MAV_MISSION_ACCEPTED
+    samples = []
+
+    def watch(t, m):
+        if m.get_type() == "VFR_HUD":
+            samples.append((vehicle.position_ne_m[0], m.groundspeed))
+
+    sail(gcs, 90.0, watch)
+    slow_at = [n for n, v in samples if abs(v - 2.0) < 0.05]
+    assert slow_at, samples
+    assert 300.0 - 60.0 - 10.0 <= min(slow_at) <= 300.0 - 60.0 + 10.0, min(slow_at)  # changed 60 m out
