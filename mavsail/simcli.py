@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import tempfile
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -17,9 +18,43 @@ from typing import TextIO
 import numpy as np
 
 from mavsail.atomicfile import atomic_write
-from mavsail.model.scenario import ScenarioError, ScenarioRun, SweepRun, load_scenario, run_scenario
+from mavsail.model.scenario import Scenario, ScenarioError, ScenarioRun, SweepRun, load_scenario, run_scenario
 
-__all__ = ["ProgressBar", "add_arguments", "main", "plot_curves", "plot_sweep", "write_csv", "write_outputs"]
+__all__ = [
+    "OutDirError",
+    "ProgressBar",
+    "add_arguments",
+    "main",
+    "output_paths",
+    "plot_curves",
+    "plot_sweep",
+    "prepare_out_dir",
+    "write_csv",
+    "write_outputs",
+]
+
+
+class OutDirError(ValueError):
+    """The output directory cannot be used: it is a file, or it cannot be created or written into."""
+
+
+def prepare_out_dir(out_dir: str | Path) -> Path:
+    """Create ``out_dir`` (and its parents) if needed and check a file can be written there; return it.
+
+    Call it before a long run, so a bad ``--out`` is reported at once rather than after the run.
+    Raises :class:`OutDirError` naming the directory and the reason.
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise OutDirError(f"{out}: exists and is not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out, prefix=".mavsail-probe."):
+            pass
+    except OSError as exc:
+        doing = "cannot write into" if out.is_dir() else "cannot create"
+        raise OutDirError(f"{out}: {doing} the directory: {exc.strerror or exc}") from None
+    return out
 
 
 class ProgressBar:
@@ -162,27 +197,37 @@ def plot_sweep(path: str | Path, run: SweepRun, title: str = "") -> Path:
         plt.close(fig)
 
 
+def output_paths(scenario: Scenario, out_dir: str | Path, png: bool = True) -> list[Path]:
+    """The files :func:`write_outputs` writes: ``<name>.csv`` (and ``<name>.png``) in ``out_dir``."""
+    name = scenario.name
+    if Path(name).name != name or name in ("", ".", ".."):
+        # load_scenario refuses such names; a Scenario built by hand must not write outside out_dir either
+        raise ValueError(f"scenario name {name!r} is not a plain file stem")
+    out = Path(out_dir)
+    return [out / f"{name}.csv", *([out / f"{name}.png"] if png else [])]
+
+
 def write_outputs(run: ScenarioRun | SweepRun, out_dir: str | Path, png: bool = True) -> list[Path]:
     """Write a scenario's CSV (and PNG) into ``out_dir`` as ``<name>.csv`` / ``<name>.png``."""
-    out = Path(out_dir)
     sc = run.scenario
+    csv_path, *png_path = output_paths(sc, out_dir, png)
     written = []
     if isinstance(run, SweepRun):
         m = run.metrics
-        written.append(write_csv(out / f"{sc.name}.csv", {
+        written.append(write_csv(csv_path, {
             sc.sweep.param if sc.sweep else "value": run.values,
             "overshoot_deg": m.overshoot_deg,
             "settling_time_s": m.settling_time_s,
             "final_error_deg": m.final_error_deg,
             "max_abs_error_deg": m.max_abs_error_deg,
         }))
-        if png:
-            written.append(plot_sweep(out / f"{sc.name}.png", run, sc.title))
+        if png_path:
+            written.append(plot_sweep(png_path[0], run, sc.title))
         return written
-    written.append(write_csv(out / f"{sc.name}.csv", {"t": run.t_s, **run.curves}))
-    if png:
+    written.append(write_csv(csv_path, {"t": run.t_s, **run.curves}))
+    if png_path:
         legends = {c.label: c.legend or c.label for c in sc.curves}
-        written.append(plot_curves(out / f"{sc.name}.png", run.t_s, run.curves, legends, sc.title))
+        written.append(plot_curves(png_path[0], run.t_s, run.curves, legends, sc.title))
     return written
 
 
@@ -195,15 +240,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    """Run the scenario; print the files written. Exit 2 on a bad scenario file."""
+    """Run the scenario; print the files written. Exit 2 on a bad scenario file or ``--out``."""
     try:
         scenario = load_scenario(args.file)
+        out = prepare_out_dir(args.out)
+        for path in output_paths(scenario, out, png=not args.no_png):
+            if path.is_dir():  # found now, not when the run is over
+                raise OutDirError(f"{out}: {path.name} is a directory; it would be replaced by a file")
     except ScenarioError as exc:
         print(f"mavsail sim: error: {exc}", file=sys.stderr)
+        return 2
+    except OutDirError as exc:
+        print(f"mavsail sim: error: --out {exc}", file=sys.stderr)
         return 2
     label = f"{scenario.name}: {'sweep' if scenario.sweep else 'curves'}"
     bar = ProgressBar(label, enabled=not args.quiet)
     run = run_scenario(scenario, progress=bar)
-    for path in write_outputs(run, args.out, png=not args.no_png):
+    try:
+        written = write_outputs(run, out, png=not args.no_png)
+    except OSError as exc:  # e.g. the disk filled up: each file is written atomically, so whole or absent
+        where = exc.filename or out
+        print(f"mavsail sim: error: cannot write {where}: {exc.strerror or exc}", file=sys.stderr)
+        return 1
+    for path in written:
         print(path)
     return 0

@@ -34,7 +34,7 @@ from mavsail.model import (
     step_metrics,
     table1_boat,
 )
-from mavsail.simcli import ProgressBar, write_outputs
+from mavsail.simcli import OutDirError, ProgressBar, prepare_out_dir, write_outputs
 
 SIM_DIR = Path(__file__).resolve().parent.parent / "sim"
 FIGURES = ("fig4a", "fig4b", "fig4c", "fig4d", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "fig11")
@@ -91,8 +91,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", required=True, metavar="DIR", help="output directory")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out = prepare_out_dir(args.out)
+    except OutDirError as exc:
+        print(f"reproduce_paper.py: error: --out {exc}", file=sys.stderr)
+        return 2
     started = time.monotonic()
     bar = ProgressBar("reproducing the paper", enabled=not args.quiet)
     names = FIGURES + SUPPLEMENTS

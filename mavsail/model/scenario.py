@@ -5,7 +5,7 @@ and step, a seed, and one or more curves (each the base model with its own overr
 parameter over many boats. Layout::
 
     [scenario]
-    name = "fig6"                     # file stem by default
+    name = "fig6"                     # output file stem (letters, digits, _ - .); default: the file stem
     title = "Derivative control vs proportional control, G_d = 0.3"
     figure = "6"                      # the paper's figure, if any
     boat = "appendix52"               # a key of mavsail.model.PRESETS
@@ -67,6 +67,12 @@ _TOP_KEYS = {"scenario", "boat", "env", "controller", "curve", "sweep"}
 _SECTIONS = {"boat": Boat, "env": Environment, "controller": Controller}
 #: Longest scenario accepted, so a typo cannot start a day-long run.
 MAX_STEPS = 50_000_000
+#: Most boat-steps a sweep may take (steps x boats; about 100 ns each, so a few minutes at most).
+MAX_BOAT_STEPS = 2_000_000_000
+#: Most recorded values (samples x curves, or samples x boats): bounds the memory and the CSV (~100 MB).
+MAX_RECORDED_VALUES = 10_000_000
+#: A scenario's ``name`` is the output file stem: no separators, no leading dot, so it stays in ``--out``.
+_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]{0,199}")
 
 
 class ScenarioError(ValueError):
@@ -175,9 +181,13 @@ def _field_line(text: str, field: str) -> int | None:
                 return number
             if path == want[: len(path)]:  # an inline table: controller = { gd = 0.3 }
                 table_line.setdefault(tuple(path), number)
+            elif len(path) <= len(want) and path == want[: len(path) - 1] + [(want[len(path) - 1][0], None)]:
+                # an inline array of tables: curve = [{ label = "P" }, ...]
+                table_line.setdefault(tuple(path), number)
     for cut in range(len(want), 0, -1):
-        if tuple(want[:cut]) in table_line:
-            return table_line[tuple(want[:cut])]
+        for prefix in (tuple(want[:cut]), (*want[: cut - 1], (want[cut - 1][0], None))):
+            if prefix in table_line:
+                return table_line[prefix]
     return None
 
 
@@ -188,9 +198,14 @@ def _number(source: str, field: str, value: Any, kind: type) -> float | int:
         if not isinstance(value, int):
             raise _err(source, field, f"must be an integer, got {value!r}")
         return value
-    if not math.isfinite(value):
+    try:
+        number = float(value)
+    except OverflowError:  # TOML integers are unbounded in tomllib: 1e400 written out in digits
+        digits = len(str(abs(value)))
+        raise _err(source, field, f"must be finite, got an integer of {digits} digits") from None
+    if not math.isfinite(number):
         raise _err(source, field, f"must be finite, got {value!r}")
-    return float(value)
+    return number
 
 
 def _overrides(source: str, prefix: str, table: Any, base: YawModel) -> YawModel:
@@ -262,17 +277,25 @@ def parse_scenario(
     preset = values["boat"]
     if preset not in PRESETS:
         raise _err(source, "scenario.boat", f"unknown preset {preset!r}; expected one of {sorted(PRESETS)}")
+    if "name" in values and not _NAME.fullmatch(values["name"]):
+        raise _err(source, "scenario.name", "must be a plain file stem (letters, digits, '_', '-', '.'; not "
+                   f"starting with '.'; at most 200 characters), got {values['name']!r}")
     dt_s = values.get("dt_s", 0.001)
     t_end_s = values["t_end_s"]
     if not dt_s > 0.0:
         raise _err(source, "scenario.dt_s", f"must be > 0, got {dt_s!r}")
     if not t_end_s > 0.0:
         raise _err(source, "scenario.t_end_s", f"must be > 0, got {t_end_s!r}")
+    # the run takes round(t_end_s / dt_s) fixed steps: at dt_s >= t_end_s that is one step or none
+    if not dt_s < t_end_s:
+        raise _err(source, "scenario.dt_s", f"must be < t_end_s = {t_end_s:g}, got {dt_s!r}")
     if t_end_s / dt_s > MAX_STEPS:
         raise _err(source, "scenario.t_end_s", f"t_end_s / dt_s exceeds {MAX_STEPS} steps")
-    record_dt_s = values.get("record_dt_s", max(dt_s, 0.01))
+    record_dt_s = values.get("record_dt_s", min(max(dt_s, 0.01), t_end_s))
     if not record_dt_s >= dt_s:
         raise _err(source, "scenario.record_dt_s", f"must be >= dt_s = {dt_s}, got {record_dt_s!r}")
+    if not record_dt_s <= t_end_s:  # else the CSV holds the start alone
+        raise _err(source, "scenario.record_dt_s", f"must be <= t_end_s = {t_end_s:g}, got {record_dt_s!r}")
     seed = values.get("seed", 0)
     if seed < 0:
         raise _err(source, "scenario.seed", f"must be >= 0, got {seed!r}")
@@ -290,8 +313,10 @@ def parse_scenario(
         if not isinstance(raw, dict):
             raise _err(source, where, "must be a table")
         label = raw.get("label")
-        if not isinstance(label, str) or not label or "," in label:
-            raise _err(source, f"{where}.label", f"must be a non-empty string without commas, got {label!r}")
+        # the label is a CSV column name, written as is: no comma, quote or line break may split it
+        if not (isinstance(label, str) and label and label.isprintable() and not set(label) & {",", '"'}):
+            raise _err(source, f"{where}.label", "must be a non-empty string without commas, quotes or "
+                       f"control characters, got {label!r}")
         if label in labels or label == "t":
             raise _err(source, f"{where}.label", f"duplicate or reserved label {label!r}")
         labels.add(label)
@@ -316,6 +341,16 @@ def parse_scenario(
             raise _err(source, field, f"a batch needs latencies of 0 or >= dt_s = {dt_s}")
         if swept and 0.0 in latencies and any(tau > 0.0 for tau in latencies):
             raise _err(source, field, "a batch cannot mix latency 0 with nonzero latencies")
+    n_steps = round(t_end_s / dt_s)
+    n_samples = n_steps // max(1, round(record_dt_s / dt_s)) + 1
+    n_columns = len(sweep.values) if sweep is not None else len(curves)
+    if sweep is not None and n_steps * n_columns > MAX_BOAT_STEPS:
+        raise _err(source, "sweep", f"{n_columns} boats x {n_steps} steps exceeds {MAX_BOAT_STEPS:,} "
+                   "boat-steps; sweep fewer values, or shorten t_end_s or lengthen dt_s")
+    if n_samples * n_columns > MAX_RECORDED_VALUES:
+        raise _err(source, "scenario.record_dt_s",
+                   f"{n_samples} samples x {n_columns} {'boats' if sweep is not None else 'curves'} exceeds "
+                   f"{MAX_RECORDED_VALUES:,} recorded values; raise record_dt_s")
     return Scenario(
         name=values.get("name", default_name),
         title=values.get("title", values.get("name", default_name)),
@@ -365,7 +400,10 @@ def _parse_sweep(source: str, raw: Any, base: YawModel) -> Sweep:
         num = _number(source, "sweep.num", raw["num"], int)
         if not 1 <= num <= 1_000_000:
             raise _err(source, "sweep.num", f"must be within [1, 1000000], got {num}")
-        values = tuple(float(v) for v in np.linspace(start, stop, num))
+        with np.errstate(over="ignore", invalid="ignore"):
+            values = tuple(float(v) for v in np.linspace(start, stop, num))
+        if not all(math.isfinite(v) for v in values):
+            raise _err(source, "sweep.stop", f"stop - start overflows: start = {start!r}, stop = {stop!r}")
     cls_section = getattr(base, section)
     for i, value in enumerate(values):
         try:
@@ -382,6 +420,10 @@ def load_scenario(path: str | Path) -> Scenario:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise ScenarioError(f"{p}: cannot read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        line = exc.object[: exc.start].count(b"\n") + 1
+        raise ScenarioError(f"{p}:{line}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at offset "
+                            f"{exc.start}); TOML files are UTF-8") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
