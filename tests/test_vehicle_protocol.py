@@ -120,13 +120,17 @@ def test_arm_and_disarm_show_in_heartbeat():
     assert not heartbeat(gcs).base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
 
 
-@pytest.mark.parametrize("param1", [0.5, 2.0, -1.0, math.nan, math.inf])
-def test_arm_with_bad_param1_is_denied_and_state_unchanged(param1):
+@pytest.mark.parametrize("param1, expected", [
+    # neither 1 (arm) nor 0 (disarm): UNSUPPORTED, as GCS_MAVLINK::handle_command_component_arm_disarm
+    (0.5, M.MAV_RESULT_UNSUPPORTED), (2.0, M.MAV_RESULT_UNSUPPORTED), (-1.0, M.MAV_RESULT_UNSUPPORTED),
+    (math.nan, M.MAV_RESULT_DENIED), (math.inf, M.MAV_RESULT_DENIED),  # not a number at all: a bad value
+])
+def test_arm_with_bad_param1_is_refused_and_state_unchanged(param1, expected):
     vehicle, gcs = make()
-    assert only_ack(gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, param1), 400) == M.MAV_RESULT_DENIED
+    assert only_ack(gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, param1), 400) == expected
     assert not vehicle.armed
     gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
-    assert only_ack(gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, param1), 400) == M.MAV_RESULT_DENIED
+    assert only_ack(gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, param1), 400) == expected
     assert vehicle.armed
 
 

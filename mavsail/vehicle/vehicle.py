@@ -1291,8 +1291,10 @@ class Vehicle:
         return None
 
     def _cmd_arm_disarm(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
-        if not _finite(c.p1, c.p2) or c.p1 not in (0.0, 1.0):
+        if not _finite(c.p1, c.p2):
             return _DENIED
+        if c.p1 not in (0.0, 1.0):
+            return _UNSUPPORTED  # as GCS_MAVLINK::handle_command_component_arm_disarm: neither arm nor disarm
         if c.p1 == 1.0:
             if self.armed:
                 return _ACCEPTED
