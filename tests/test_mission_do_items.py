@@ -110,3 +110,22 @@ def test_condition_distance_waits_for_the_boat_to_near_its_waypoint():
     slow_at = [n for n, v in samples if abs(v - 2.0) < 0.05]
     assert slow_at, samples
     assert 300.0 - 60.0 - 10.0 <= min(slow_at) <= 300.0 - 60.0 + 10.0, min(slow_at)  # changed 60 m out
+
+
+def test_a_timed_loiter_says_when_it_starts_and_ends_as_rover_does():
+    vehicle, gcs = make()
+    plan = [(M.MAV_CMD_NAV_LOITER_TIME, (20, 0, 0, 0), (60.0, 0.0)), (WP, (0, 0, 0, 0), (60.0, 150.0))]
+    assert upload(gcs, plan).type == M.MAV_MISSION_ACCEPTED
+    events = []
+
+    def watch(t, m):
+        if m.get_type() == "STATUSTEXT":
+            events.append((t, m.text))
+        elif m.get_type() == "MISSION_ITEM_REACHED":
+            events.append((t, f"reached {m.seq}"))
+
+    sail(gcs, 60.0, watch)
+    (t_start,) = [t for t, text in events if text == "Reached waypoint #1. Loiter for 20 seconds"]
+    (t_end,) = [t for t, text in events if text == "Finished active loiter"]
+    (t_reached,) = [t for t, text in events if text == "reached 1"]
+    assert 19.0 <= t_end - t_start <= 21.0 and abs(t_reached - t_end) < 0.5, events

@@ -748,6 +748,11 @@ class Navigator:
             task.last_bearing_deg = None
             if task.hold_s is not None:
                 task.until_s = now_s + task.hold_s
+                if task.seq is not None and self.activity == "mission":
+                    # as Rover's verify_nav_wp says it when a hold time starts
+                    self._events.texts.append(
+                        (SEVERITY_INFO, f"Reached waypoint #{task.seq}. Loiter for {task.hold_s:.0f} seconds")
+                    )
             return
         self._complete(task, now_s, pose)
 
@@ -761,6 +766,8 @@ class Navigator:
             # as ArduPilot Rover says it
             dist_m = math.hypot(task.target_n - pose.north_m, task.target_e - pose.east_m)
             self._events.texts.append((SEVERITY_INFO, f"Reached waypoint #{task.seq} dist {dist_m:.0f}m"))
+        elif self._items[task.seq].command in (CMD_NAV_LOITER_TIME, CMD_NAV_LOITER_TURNS):
+            self._events.texts.append((SEVERITY_INFO, "Finished active loiter"))  # Rover's verify_loiter_time
         self._begin_at(task.seq + 1, now_s, pose)
 
     def _begin_at(self, seq: int, now_s: float, pose: Pose) -> None:
