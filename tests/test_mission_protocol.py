@@ -438,6 +438,17 @@ def test_guided_waypoint_goes_to_the_hook(mm: MissionManager, wire: Wire) -> Non
     assert mm.version(0) == 0  # not a mission change
 
 
+def test_change_altitude_item_is_acknowledged_and_changes_nothing(mm: MissionManager, wire: Wire) -> None:
+    """current == 3 is ArduPilot's "change altitude" request: acknowledged ACCEPTED, and nothing changes."""
+    upload(mm, wire, square_items(3))
+    before, version = mm.items(0), mm.version(0)
+    request = waypoint(HOME[0], HOME[1], 0)
+    request.current = 3
+    (ack,) = send(mm, wire, request, 0.0)
+    assert (ack.get_type(), ack.type) == ("MISSION_ACK", M.MAV_MISSION_ACCEPTED)
+    assert mm.items(0) == before and mm.version(0) == version and not mm.upload_in_progress
+
+
 def test_persistence_round_trip_through_json(mm: MissionManager, wire: Wire) -> None:
     upload(mm, wire, square_items(5))
     fence = [waypoint(HOME[0], HOME[1], 0, M.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION, (500, 0, 0, 0), 1)]

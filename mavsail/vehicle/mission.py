@@ -769,6 +769,10 @@ class MissionManager:
         sysid, compid = self._sender(msg)
         if msg.current == 2:
             return self._guided_item(msg, link, mission_type)
+        if msg.current == 3:
+            # ArduPilot's "change altitude only" request (handle_change_alt_request): acknowledged; a boat
+            # on the water has no altitude to change
+            return [self._ack(msg, link, mission_type, ACK)]
         up = self._upload
         if up is None:
             done = self._done
