@@ -28,7 +28,7 @@ from typing import Any, Protocol
 
 from mavsail.shell.clock import Clock
 from mavsail.shell.links import SIGNING_EPOCH_UNIX_S, Link
-from mavsail.shell.paramfile import save_params_file, save_state_file
+from mavsail.shell.paramfile import ParamsFileLock, keep_unrestored_copy, save_state_file, update_params_file
 from mavsail.shell.tlog import TlogWriter
 
 logger = logging.getLogger(__name__)
@@ -76,8 +76,13 @@ class Boat:
     """One vehicle served by the loop, with its links and the files it persists to.
 
     ``params_path``: saved (atomically) whenever ``vehicle.params_version`` changes, at most every
-    ``save_interval_wall_s`` and once more on close. ``mission_path``: ``vehicle.mission_state()`` saved
-    when it changes (checked every ``save_interval_wall_s``). ``tlog``: every packet in and out.
+    ``save_interval_wall_s`` and once more on close; only the vehicle's own parameters' lines are rewritten,
+    every other line of the file is kept. ``params_lock``: released on close. ``mission_path``:
+    ``vehicle.mission_state()`` saved when it changes (checked every ``save_interval_wall_s``). If what was
+    there could not be restored (``mission_unrestored``, which also takes the vehicle's
+    ``mission_restore_problems``), the file is first copied aside (``FILE.unrestored``, never over an earlier
+    copy) and a warning names the copy; until the copy is made the file is not saved over.
+    ``tlog``: every packet in and out.
     ``signing_key``: MAVLink 2 signing on every link (32 bytes); a vehicle exposing a ``signing_key``
     attribute (set by SETUP_SIGNING) overrides it once that is not None (``b""``: signing switched off).
     """
@@ -87,6 +92,8 @@ class Boat:
     tlog: TlogWriter | None = None
     params_path: Path | None = None
     mission_path: Path | None = None
+    mission_unrestored: list[str] = field(default_factory=list)
+    params_lock: ParamsFileLock | None = None
     save_interval_wall_s: float = 0.25
     signing_key: bytes | None = None
     vehicle_errors: int = 0
@@ -103,6 +110,8 @@ class Boat:
         if len(self._by_number) != len(self.links):
             raise ValueError("link numbers of one boat must be distinct")
         self._params_version_saved = getattr(self.vehicle, "params_version", 0)
+        restore_problems = getattr(self.vehicle, "mission_restore_problems", [])
+        self.mission_unrestored = [*self.mission_unrestored, *restore_problems]
         self._name_links()
         self._sync_sysid()
 
@@ -148,6 +157,7 @@ class Boat:
     def reboot(self, now_s: float) -> None:
         """Replace the vehicle by its rebooted self (PREFLIGHT_REBOOT_SHUTDOWN); links and files stay open."""
         self.vehicle = self.vehicle.rebooted(now_s)
+        self.mission_unrestored += getattr(self.vehicle, "mission_restore_problems", [])
         self._name_links()
         logger.info("autopilot rebooted at %.1f s (simulated)", now_s)
 
@@ -160,12 +170,14 @@ class Boat:
             if self.params_path is not None:
                 version = self.vehicle.params_version
                 if version != self._params_version_saved:
-                    save_params_file(self.params_path, self.vehicle.param_values())
+                    update_params_file(self.params_path, self.vehicle.param_values())
                     self._params_version_saved = version
                     logger.debug("parameters saved to %s", self.params_path)
             if self.mission_path is not None and hasattr(self.vehicle, "mission_state"):
                 state = self.vehicle.mission_state()
                 if state != self._mission_saved:
+                    if self.mission_unrestored:
+                        self._keep_unrestored_mission()
                     save_state_file(self.mission_path, state)
                     self._mission_saved = state
         except (OSError, ValueError) as exc:
@@ -174,8 +186,17 @@ class Boat:
                 logger.error("could not save: %s (the boat keeps going; will retry)", exc)
                 self._last_save_error = str(exc)
 
+    def _keep_unrestored_mission(self) -> None:
+        """Copy the state file the vehicle could not (wholly) restore aside; raises OSError if it cannot."""
+        assert self.mission_path is not None
+        copy = keep_unrestored_copy(self.mission_path)
+        if copy is not None:
+            logger.warning("%s was not wholly restored (%s); the original is kept as %s", self.mission_path,
+                           "; ".join(self.mission_unrestored), copy)
+        self.mission_unrestored = []
+
     def close(self) -> None:
-        """Save files one last time, close the tlog (flushed, fsynced) and the links."""
+        """Save files one last time, close the tlog (flushed, fsynced) and the links; release the lock."""
         try:
             self.save_files(0.0, force=True)
         finally:
@@ -183,6 +204,8 @@ class Boat:
                 self.tlog.close()
             for link in self.links:
                 link.close()
+            if self.params_lock is not None:
+                self.params_lock.release()
 
 
 @dataclass

@@ -7,16 +7,23 @@ content and strict about access: a line that is not ``NAME VALUE`` with a finite
 that exists but cannot be read as text raises :class:`ParamsFileError`.
 
 Saving writes a temporary file in the same directory, fsyncs it and renames it over the old one
-(``os.replace``): a crash leaves either the old file or the new one, never half of one.
+(``os.replace``): a crash leaves either the old file or the new one, never half of one. The live boat saves
+with :func:`update_params_file`, which rewrites only the lines of its own parameters: a real Rover's
+parameters it does not have, comments and lines it could not read stay as the user wrote them.
 
-The mission store for ``--params`` (issue 4) lives next to it as ``FILE.mission.json``, written the same way.
+The mission store for ``--params`` (issue 4) lives next to it as ``FILE.mission.json``, written the same way;
+a store the boat could not restore is first copied aside (:func:`keep_unrestored_copy`). One running
+``mavsail run`` at a time may use a params file: :class:`ParamsFileLock`.
 """
 
 from __future__ import annotations
 
+import errno
+import fcntl
 import json
 import math
 import os
+import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,6 +40,14 @@ class ParamsFileError(ValueError):
     """A parameter or state file that exists but cannot be read or written."""
 
 
+class StateFileContentError(ParamsFileError):
+    """A state file that can be read but does not hold a mavsail state (not text, not JSON, not an object)."""
+
+
+class ParamsFileBusy(ParamsFileError):
+    """Another running ``mavsail run`` holds the params file's lock."""
+
+
 @dataclass(frozen=True)
 class LoadedParams:
     """What :func:`load_params_file` found: the values, and one message per line it skipped."""
@@ -46,6 +61,26 @@ def _parse_value(text: str) -> float:
     if text.lower().startswith("0x"):
         return float(int(text[2:], 16))
     return float(text)
+
+
+def _parse_line(raw: str) -> tuple[str, float] | str | None:
+    """``(NAME, value)`` for a parameter line, None for a blank or comment line, else why it is not one."""
+    line = raw.split("#")[0].replace(",", " ").strip()
+    if not line:
+        return None
+    fields = line.split()
+    if len(fields) != 2:
+        return f"expected 'NAME VALUE', got {raw.strip()!r}"
+    name, value_text = fields
+    if len(name) > MAX_PARAM_NAME_CHARS:
+        return f"name {name!r} is longer than {MAX_PARAM_NAME_CHARS} characters"
+    try:
+        value = _parse_value(value_text)
+    except ValueError:
+        return f"value {value_text!r} of {name} is not a number"
+    if not math.isfinite(value):
+        return f"value of {name} is not finite"
+    return name.upper(), value
 
 
 def load_params_file(path: str | os.PathLike[str]) -> LoadedParams:
@@ -71,28 +106,11 @@ def load_params_file(path: str | os.PathLike[str]) -> LoadedParams:
     values: dict[str, float] = {}
     problems: list[str] = []
     for number, raw in enumerate(text.splitlines(), start=1):
-        line = raw.split("#")[0].replace(",", " ").strip()
-        if not line:
-            continue
-        fields = line.split()
-        where = f"{p.name} line {number}"
-        if len(fields) != 2:
-            problems.append(f"{where}: expected 'NAME VALUE', got {raw.strip()!r}; skipped")
-            continue
-        name, value_text = fields
-        if len(name) > MAX_PARAM_NAME_CHARS:
-            problems.append(f"{where}: name {name!r} is longer than {MAX_PARAM_NAME_CHARS} characters;"
-                            " skipped")
-            continue
-        try:
-            value = _parse_value(value_text)
-        except ValueError:
-            problems.append(f"{where}: value {value_text!r} of {name} is not a number; skipped")
-            continue
-        if not math.isfinite(value):
-            problems.append(f"{where}: value of {name} is not finite; skipped")
-            continue
-        values[name.upper()] = value
+        parsed = _parse_line(raw)
+        if isinstance(parsed, str):
+            problems.append(f"{p.name} line {number}: {parsed}; skipped (the line stays in the file)")
+        elif parsed is not None:
+            values[parsed[0]] = parsed[1]
     return LoadedParams(values=values, problems=problems)
 
 
@@ -102,19 +120,49 @@ def format_params(values: Mapping[str, float]) -> str:
     Values that are exactly single precision (what MAVLink carries) are written in their shortest
     float32 spelling, which reads back to the same float32; others in full double precision.
     """
-    lines = []
-    for name in sorted(values):
-        value = float(values[name])
-        if value.is_integer() and abs(value) < 2**53:
-            text = str(int(value))
-        elif float(np.float32(value)) == value:
-            # a single-precision parameter: its shortest float32 spelling ("0.1", not 0.100000001)
-            text = repr(float(str(np.float32(value))))
-        else:
-            text = repr(value)
-        lines.append(f"{name:<16} {text}\n")
-    return "".join(lines)
+    return "".join(_param_line(name, values[name]) + "\n" for name in sorted(values))
 
+
+def _param_line(name: str, value: float) -> str:
+    value = float(value)
+    if value.is_integer() and abs(value) < 2**53:
+        text = str(int(value))
+    elif float(np.float32(value)) == value:
+        # a single-precision parameter: its shortest float32 spelling ("0.1", not 0.100000001)
+        text = repr(float(str(np.float32(value))))
+    else:
+        text = repr(value)
+    return f"{name:<16} {text}"
+
+
+def merge_params_text(text: str, values: Mapping[str, float]) -> str:
+    """Return ``text`` (a parameter file) with each parameter of ``values`` set to its value there.
+
+    A ``NAME VALUE`` line naming one of ``values`` with another value is rewritten in place (every such
+    line, if the name is repeated; a trailing ``# comment`` is kept). Every other line is kept exactly:
+    parameters ``values`` does not have, comments, blank lines, lines that do not parse, and lines that
+    already hold the value. Parameters no line names are appended, sorted, at the end. The file's line
+    ending (``\\n`` or ``\\r\\n``) is kept.
+    """
+    newline = "\r\n" if "\r\n" in text else "\n"
+    out: list[str] = []
+    written: set[str] = set()
+    lines = text.split("\n")  # not splitlines(): a form feed or U+2028 inside a line is not a line end
+    if lines[-1] == "":
+        lines.pop()
+    for raw in (line.removesuffix("\r") for line in lines):
+        parsed = _parse_line(raw)
+        if isinstance(parsed, tuple) and parsed[0] in values and parsed[1] != float(values[parsed[0]]):
+            name = parsed[0]
+            comment = raw[raw.index("#"):] if "#" in raw else ""
+            out.append(_param_line(name, values[name]) + (f"  {comment}" if comment else ""))
+            written.add(name)
+        else:
+            if isinstance(parsed, tuple) and parsed[0] in values:
+                written.add(parsed[0])  # already the boat's value: kept as the user spelled it
+            out.append(raw)
+    out.extend(_param_line(name, values[name]) for name in sorted(values) if name not in written)
+    return "".join(line + newline for line in out)
 
 
 def _atomic_write_text(path: Path, text: str) -> None:
@@ -135,6 +183,28 @@ def save_params_file(path: str | os.PathLike[str], values: Mapping[str, float]) 
     _atomic_write_text(Path(path), format_params(values))
 
 
+def update_params_file(path: str | os.PathLike[str], values: Mapping[str, float]) -> None:
+    """Set ``values`` in the parameter file at ``path``, keeping every line that is not one of them.
+
+    What the live boat saves with: the file as it is on disk now is merged with :func:`merge_params_text`
+    and written atomically, so a real Rover's parameters the boat does not know, comments and malformed
+    lines survive. A missing file is created with ``values`` only.
+
+    Raises
+    ------
+    ParamsFileError
+        If the existing file cannot be read as text (it is then left as it is) or the write fails.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        text = ""
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParamsFileError(f"cannot read parameter file {str(p)!r} to update it: {exc}") from None
+    _atomic_write_text(p, merge_params_text(text, values))
+
+
 def mission_state_path(params_path: str | os.PathLike[str]) -> Path:
     """Where the mission store of a ``--params`` file lives: ``FILE.mission.json``."""
     p = Path(params_path)
@@ -142,19 +212,116 @@ def mission_state_path(params_path: str | os.PathLike[str]) -> Path:
 
 
 def load_state_file(path: str | os.PathLike[str]) -> dict[str, Any] | None:
-    """Read a JSON state file; None if it does not exist. Raises :class:`ParamsFileError` if unreadable."""
+    """Read a JSON state file; None if it does not exist.
+
+    Raises :class:`StateFileContentError` if it is not a JSON object, :class:`ParamsFileError` if unreadable.
+    """
     p = Path(path)
     if not p.exists():
         return None
     try:
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ParamsFileError(f"cannot read state file {str(p)!r}: {exc}") from None
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise ParamsFileError(f"cannot read state file {str(p)!r}: {exc.strerror or exc}") from None
+    try:
+        data = json.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise StateFileContentError(f"state file {str(p)!r} is not JSON: {exc}") from None
     if not isinstance(data, dict):
-        raise ParamsFileError(f"state file {str(p)!r} does not hold a JSON object")
+        raise StateFileContentError(f"state file {str(p)!r} does not hold a JSON object")
     return data
 
 
 def save_state_file(path: str | os.PathLike[str], state: Mapping[str, Any]) -> None:
     """Write a JSON-able ``state`` to ``path`` atomically (permissions as :func:`save_params_file`)."""
     _atomic_write_text(Path(path), json.dumps(state, indent=1, sort_keys=True) + "\n")
+
+
+def keep_unrestored_copy(path: str | os.PathLike[str]) -> Path | None:
+    """Copy ``path`` to ``PATH.unrestored`` (or ``.unrestored.1``, ``.2``, ...) before it is saved over.
+
+    For a state file the boat could not restore: the user's original survives the boat's next save. The
+    copy is written atomically (temporary file, fsync, then a hard link to the first free name, which never
+    replaces an earlier copy) and keeps the original's permissions. Returns the copy's path, or None if
+    ``path`` does not exist. Raises OSError if it cannot be made (the caller must not save over ``path``).
+    """
+    source = Path(path)
+    try:
+        data = source.read_bytes()
+        mode = os.stat(source).st_mode & 0o7777
+    except FileNotFoundError:
+        return None
+    fd, tmp = tempfile.mkstemp(prefix=f".{source.name}.", suffix=".tmp", dir=source.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, mode)
+        for number in range(10_000):
+            copy = source.with_name(source.name + ".unrestored" + (f".{number}" if number else ""))
+            try:
+                os.link(tmp, copy)  # atomic, and refuses an existing name: an earlier copy stays whole
+            except FileExistsError:
+                continue
+            return copy
+        raise OSError(errno.EEXIST, f"no free name for a copy of {str(source)!r}")
+    finally:
+        os.unlink(tmp)
+
+
+class ParamsFileLock:
+    """An advisory lock (``flock``) on ``FILE.lock`` beside a params file, so one ``mavsail run`` uses it.
+
+    The lock is on a sibling file because saves replace the params file itself (a new inode each time).
+    It is taken non-blocking; :meth:`release` (or the process's exit) frees it. The lock file holds the
+    holder's pid, for the message another boat gives, and is removed on release.
+    """
+
+    def __init__(self, params_path: str | os.PathLike[str]) -> None:
+        real = Path(params_path).resolve()  # two spellings (or a symlink) of one file share one lock
+        self.path = real.with_name(real.name + ".lock")
+        self._fd: int | None = None
+        while self._fd is None:
+            try:
+                fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
+            except OSError as exc:
+                raise ParamsFileError(f"cannot create lock file {str(self.path)!r}: "
+                                      f"{exc.strerror or exc}") from None
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                holder = os.read(fd, 32).decode("ascii", "replace").strip()
+                os.close(fd)
+                by = f"pid {holder}" if holder.isdigit() else "another process"
+                raise ParamsFileBusy(f"{str(params_path)!r} is in use by another mavsail run ({by}; "
+                                     f"lock {str(self.path)!r})") from None
+            except OSError as exc:
+                os.close(fd)
+                raise ParamsFileError(f"cannot lock {str(self.path)!r}: {exc.strerror or exc}") from None
+            try:
+                same = os.fstat(fd).st_ino == os.stat(self.path).st_ino
+            except FileNotFoundError:
+                same = False
+            if not same:  # the holder removed it between our open and our lock: lock the new file instead
+                os.close(fd)
+                continue
+            os.ftruncate(fd, 0)
+            os.write(fd, f"{os.getpid()}\n".encode())
+            self._fd = fd
+
+    @property
+    def held(self) -> bool:
+        """True until :meth:`release`."""
+        return self._fd is not None
+
+    def release(self) -> None:
+        """Remove the lock file and free the lock (idempotent)."""
+        if self._fd is None:
+            return
+        try:
+            os.unlink(self.path)  # while still locked, so no one is left holding a lock on a removed file
+        except OSError:
+            pass
+        os.close(self._fd)
+        self._fd = None

@@ -32,7 +32,10 @@ from mavsail.shell.links import (
 )
 from mavsail.shell.loop import Boat, LiveLoop
 from mavsail.shell.paramfile import (
+    LoadedParams,
     ParamsFileError,
+    ParamsFileLock,
+    StateFileContentError,
     load_params_file,
     load_state_file,
     mission_state_path,
@@ -249,11 +252,50 @@ def _connect_hint(address: LinkAddress, link: Link) -> str:
 def build_boat(args: argparse.Namespace) -> tuple[Boat, list[str]]:
     """Create the vehicle, its links and files from parsed flags; return the boat and the start lines to log.
 
+    ``--params FILE`` is locked first (:class:`ParamsFileLock`): a second running boat on the same file is
+    a usage error. The boat releases the lock when it closes.
+
     Raises
     ------
     UsageError
         For any file or flag that cannot be used; nothing is left open.
     """
+    lock = None
+    if args.params is not None:
+        if args.params.is_dir() or not args.params.parent.is_dir():
+            raise UsageError(f"--params {str(args.params)!r}: not a file in an existing directory")
+        try:
+            lock = ParamsFileLock(args.params)
+        except ParamsFileError as exc:
+            raise UsageError(f"--params: {exc}") from None
+    try:
+        return _build_boat(args, lock)
+    except BaseException:
+        if lock is not None:
+            lock.release()
+        raise
+
+
+def _params_notes(path: Path, loaded: LoadedParams, rejected: list[tuple[str, str]],
+                  values: dict[str, float]) -> list[str]:
+    """Say how many of the file's parameters the boat took, and what becomes of the lines it did not take."""
+    from_file = {name: reason for name, reason in rejected if name in loaded.values}
+    unknown = [name for name, reason in from_file.items() if reason == "unknown parameter"]
+    if unknown:
+        logger.warning("parameters: not parameters of this boat, left in %s as they are: %s", path,
+                       ", ".join(unknown))
+    for name, reason in from_file.items():
+        if reason != "unknown parameter" and name in values:
+            logger.warning("parameters: %s %g in %s refused (%s); the boat keeps %g, which replaces that "
+                           "line at the next save", name, loaded.values[name], path, reason, values[name])
+    line = (f"parameters: {len(loaded.values) - len(from_file)} of {len(loaded.values)} in {path} applied, "
+            f"{len(from_file)} refused ({len(unknown)} unknown, kept in the file)")
+    if loaded.problems:
+        line += f"; {len(loaded.problems)} unreadable line(s) kept in the file as they are"
+    return [line]
+
+
+def _build_boat(args: argparse.Namespace, lock: ParamsFileLock | None) -> tuple[Boat, list[str]]:
     from mavsail.vehicle import Vehicle, VehicleConfig
 
     addresses: list[LinkAddress] = args.out or [parse_link_url(DEFAULT_OUT)]
@@ -272,21 +314,26 @@ def build_boat(args: argparse.Namespace) -> tuple[Boat, list[str]]:
     initial_params: dict[str, float] = {}
     initial_mission = None
     mission_path = None
+    mission_unrestored: list[str] = []
+    loaded = None
     notes: list[str] = []
     if args.params is not None:
-        if args.params.is_dir() or not args.params.parent.is_dir():
-            raise UsageError(f"--params {str(args.params)!r}: not a file in an existing directory")
+        mission_path = mission_state_path(args.params)
         try:
             loaded = load_params_file(args.params)
-            mission_path = mission_state_path(args.params)
-            initial_mission = load_state_file(mission_path)
+            try:
+                initial_mission = load_state_file(mission_path)
+            except StateFileContentError as exc:
+                # not a state at all: start with no lists, and keep the file aside before the first save
+                mission_unrestored = [f"{exc}; mission, fence and rally start empty"]
+                logger.warning("%s", mission_unrestored[0])
         except ParamsFileError as exc:
             raise UsageError(str(exc)) from None
         initial_params = loaded.values
         for problem in loaded.problems:
             logger.warning("%s", problem)
-        notes.append(f"parameters: {len(initial_params)} read from {args.params}" if loaded.existed
-                     else f"parameters: {args.params} does not exist yet; it will be created")
+        if not loaded.existed:
+            notes.append(f"parameters: {args.params} does not exist yet; it will be created")
     if args.sysid is not None:
         initial_params = {**initial_params, "SYSID_THISMAV": float(args.sysid)}
     sysid = int(initial_params.get("SYSID_THISMAV", 1))
@@ -338,8 +385,11 @@ def build_boat(args: argparse.Namespace) -> tuple[Boat, list[str]]:
             tlog.discard()  # a start that failed leaves no new log, and an older one as it was
         raise
 
+    if loaded is not None and loaded.existed:
+        notes.extend(_params_notes(args.params, loaded, list(getattr(vehicle, "rejected_params", [])),
+                                   vehicle.param_values()))
     boat = Boat(vehicle=vehicle, links=links, tlog=tlog, params_path=args.params, mission_path=mission_path,
-                signing_key=signing_key)
+                mission_unrestored=mission_unrestored, params_lock=lock, signing_key=signing_key)
     hints = [_connect_hint(address, link) for address, link in zip(addresses, links, strict=True)]
     speed = f", speedup {args.speedup:g}x" if args.speedup != 1.0 else ""
     lines = [f"boat sysid {vehicle.sysid} at {home.lat_deg:.5f},{home.lon_deg:.5f} heading "
