@@ -90,9 +90,14 @@ def test_the_model_package_loads_critical_on_first_use():
                      "assert CriticalDelay is critical.CriticalDelay\n"
                      "assert 'critical_delay' in dir(m) and set(m.__all__) <= set(dir(m))\n"
                      "try:\n    m.no_such_name\nexcept AttributeError as e:\n    print('ATTR', e)\n"
-                     "print('BEFORE', before, 'AFTER', 'scipy.optimize' in sys.modules)")
+                     "loaded = 'scipy.optimize' in sys.modules\n"
+                     "m.critical_latency_s(m.final_model())  # the live boat's closed form needs no scipy\n"
+                     "closed = 'scipy.optimize' in sys.modules\n"
+                     "critical_delay(m.final_model())\n"
+                     "print('BEFORE', before, 'LOADED', loaded, 'CLOSED', closed,"
+                     " 'SCAN', 'scipy.optimize' in sys.modules)")
     assert result.returncode == 0, result.stderr
-    assert "BEFORE False AFTER True" in result.stdout
+    assert "BEFORE False LOADED False CLOSED False SCAN True" in result.stdout
     assert "ATTR module 'mavsail.model' has no attribute 'no_such_name'" in result.stdout
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -14,6 +15,7 @@ from mavsail.model import (
     appendix52_boat,
     characteristic,
     critical_delay,
+    critical_latency_s,
     growth_rate_per_s,
     linear_coefficients,
     rightmost_root,
@@ -102,3 +104,24 @@ def test_critical_delay_needs_a_loop_gain() -> None:
     """A boat with no rudder authority (G_p = 0) has no critical delay to find: a clear error."""
     with pytest.raises(ParameterError, match="gp"):
         critical_delay(P52.with_controller(gp=0.0))
+
+
+@pytest.mark.parametrize("delay_mode", ["appendix", "sensor"])
+def test_closed_form_critical_latency_equals_the_scan_over_many_boats(delay_mode: str) -> None:
+    """critical_latency_s (the live boat's warning, no scipy) against critical_delay's scan and brentq."""
+    compared = 0
+    for gp in (0.02, 0.1, 1.0, 5.0):
+        for gd in (0.0, 0.3, 2.0):
+            for rudder_k in (5.0, 50.0, 2000.0):
+                for speed in (1.0, 5.0, 15.0):
+                    boat = dataclasses.replace(appendix52_boat(), rudder_force_k=rudder_k, speed_m_s=speed)
+                    m = YawModel(boat=boat, controller=Controller(gp=gp, gd=gd, delay_mode=delay_mode))
+                    scan, closed = critical_delay(m).latency_s, critical_latency_s(m)
+                    if math.isinf(scan):
+                        assert math.isinf(closed), (gp, gd, rudder_k, speed)
+                    else:
+                        assert closed == pytest.approx(scan, rel=1e-9), (gp, gd, rudder_k, speed)
+                        compared += 1
+    assert compared > 40  # most of the grid has a finite critical delay
+    with pytest.raises(ParameterError):
+        critical_latency_s(YawModel(boat=appendix52_boat(), controller=Controller(gp=0.0)))

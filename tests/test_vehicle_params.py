@@ -239,3 +239,47 @@ def test_integer_parameters_round_as_ardupilot_set_float_does(sent, stored):
     (echo,) = [m for m in out if m.get_type() == "PARAM_VALUE"]
     assert echo.param_value == stored and math.copysign(1.0, echo.param_value) == 1.0
     assert vehicle.param_values()["FS_ACTION"] == stored
+
+
+def _joined(msgs):
+    """STATUSTEXT texts with MAVLink 2 chunks joined, as MAVProxy and QGroundControl show them."""
+    out, parts = [], {}
+    for m in msgs:
+        if m.get_type() != "STATUSTEXT":
+            continue
+        if m.id == 0:
+            out.append(m.text)
+        else:
+            parts.setdefault(m.id, []).append(m.text)
+    return out + ["".join(chunks) for chunks in parts.values()]
+
+
+def test_a_rudder_too_stiff_for_the_physics_step_is_refused_and_the_old_value_kept():
+    """BOAT_RUD_K 10000 (in range) made the 5 ms RK4 step itself unstable: yaw rates of 800 rad/s."""
+    vehicle, gcs = make()
+    out = param_set(gcs, "BOAT_RUD_K", 10000.0)
+    (echo,) = param_values(out)
+    assert echo.param_value == pytest.approx(50.0) and vehicle.param_values()["BOAT_RUD_K"] == 50.0
+    assert any("physics step" in t for t in _joined(out)), _joined(out)
+
+
+def test_a_latency_past_the_critical_delay_is_accepted_with_a_warning_and_oscillates():
+    """The paper's figure 10 studies exactly this: the boat lets a student try it, and says what happens."""
+    vehicle, gcs = make()
+    quiet = param_set(gcs, "HDG_GP", 0.12)  # still well inside the critical delay: no warning
+    assert not [t for t in _joined(quiet) if "oscillate" in t]
+    out = param_set(gcs, "BOAT_RUD_K", 500.0)  # 10x the rudder authority: critical delay 0.031 s < 0.05 s
+    assert param_values(out)[0].param_value == pytest.approx(500.0)
+    (warning,) = [t for t in _joined(out) if "oscillate" in t]
+    assert "latency 0.05" in warning and "critical 0.0" in warning
+    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 15)
+    gcs.command_long(M.MAV_CMD_CONDITION_YAW, 120, 0, 0, 0)
+    rates, settle_by = [], gcs.now_s + 10.0
+
+    def watch(t, m):
+        if m.get_type() == "ATTITUDE" and t > settle_by:  # the last 10 s of 20
+            rates.append(abs(m.yawspeed))
+
+    gcs.run_for(20.0, watch)
+    assert max(rates) > 1.0  # it does not settle: the warning was true

@@ -105,12 +105,12 @@ from mavsail.model.scenario import (
 from mavsail.model.simulate import SimulationResult, StepMetrics, simulate, step_metrics
 from mavsail.model.stepper import YawStepper
 
-# mavsail.model.critical needs scipy.optimize (~0.5 s to import): loaded on first use of one of its
-# names, so the live boat (which imports this package for the yaw model) starts without it
+# mavsail.model.critical's scan needs scipy.optimize (~0.5 s to import, inside critical_delay): the module
+# is loaded on first use of one of its names, and its closed form (critical_latency_s) needs no scipy
 _LAZY = {
     name: "mavsail.model.critical"
-    for name in ("CriticalDelay", "characteristic", "critical_delay", "growth_rate_per_s", "rightmost_root",
-                 "simulated_critical_delay")
+    for name in ("CriticalDelay", "characteristic", "critical_delay", "critical_latency_s",
+                 "growth_rate_per_s", "rightmost_root", "simulated_critical_delay")
 }
 
 
@@ -155,6 +155,7 @@ __all__ = [
     "batch_step_metrics",
     "characteristic",
     "critical_delay",
+    "critical_latency_s",
     "final_model",
     "growth_rate_per_s",
     "linear_coefficients",

@@ -29,7 +29,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from mavsail.model.dynamics import linear_coefficients
 from mavsail.model.params import ParameterError, YawModel
@@ -39,6 +38,7 @@ __all__ = [
     "CriticalDelay",
     "characteristic",
     "critical_delay",
+    "critical_latency_s",
     "growth_rate_per_s",
     "rightmost_root",
     "simulated_critical_delay",
@@ -95,6 +95,8 @@ def critical_delay(model: YawModel, w_max_rad_s: float = 1e3) -> CriticalDelay:
     CriticalDelay
         ``latency_s = inf`` if no root ever crosses (a loop stable for every delay).
     """
+    from scipy.optimize import brentq  # here, not at import: the live boat uses critical_latency_s only
+
     a, _, _ = linear_coefficients(model)
     if not a > 0.0:
         raise ParameterError("critical_delay needs a positive loop gain (gp > 0 and a moving boat)")
@@ -122,6 +124,45 @@ def critical_delay(model: YawModel, w_max_rad_s: float = 1e3) -> CriticalDelay:
         return CriticalDelay(math.inf, math.nan, math.nan, model.controller.delay_mode)
     tau, w = best
     return CriticalDelay(float(tau), float(w), 2.0 * math.pi / w, model.controller.delay_mode)
+
+
+def critical_latency_s(model: YawModel, w_max_rad_s: float = 1e3) -> float:
+    """The critical delay of :func:`critical_delay` in closed form: no scan, no scipy, microseconds.
+
+    On the imaginary axis both characteristic equations give ``|E(i w)| = 1`` at frequencies with a formula:
+
+    - appendix: ``E = i w (-c +- sqrt(c^2 - 4a)) / (2a)`` with ``c = a gd + b``; ``|E| = w / sqrt(a)`` when
+      ``c^2 < 4a`` (both roots), else ``|E| = w |(-c +- sqrt(c^2 - 4a))| / (2a)``;
+    - sensor: ``w^2 (w^2 + b^2) = a^2 (1 + gd^2 w^2)``, a quadratic in ``w^2``.
+
+    Crossings above ``w_max_rad_s`` are left out, as :func:`critical_delay`'s scan leaves them out (a stiff
+    derivative loop also crosses at thousands of rad/s, far above what a 5 ms step can show). The live boat
+    calls it on every parameter change to warn when the latency is past it. Returns ``inf`` when no root
+    crosses; raises ParameterError without a positive loop gain.
+    """
+    a, a_gd, b = linear_coefficients(model)
+    if not a > 0.0:
+        raise ParameterError("critical_latency_s needs a positive loop gain (gp > 0 and a moving boat)")
+    if model.controller.delay_mode == "appendix":
+        c = a_gd + b
+        disc = c * c - 4.0 * a
+        if disc < 0.0:
+            candidates = [(math.sqrt(a), i) for i in range(2)]
+        else:
+            root = math.sqrt(disc)
+            candidates = [(2.0 * a / abs(-c + sign * root), i) for i, sign in enumerate((1.0, -1.0))
+                          if abs(-c + sign * root) > 0.0]
+    else:
+        p = a_gd * a_gd - b * b
+        w2 = (p + math.sqrt(p * p + 4.0 * a * a)) / 2.0
+        candidates = [(math.sqrt(w2), 0)] if w2 > 0.0 else []
+    best = math.inf
+    for w, i in candidates:
+        if not (math.isfinite(w) and 0.0 < w <= w_max_rad_s):
+            continue
+        e = _e_roots(model, complex(0.0, w))[i]
+        best = min(best, (-cmath.phase(e)) % (2.0 * math.pi) / w)
+    return best
 
 
 def rightmost_root(model: YawModel, latency_s: float, guess: complex) -> complex:

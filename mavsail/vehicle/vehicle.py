@@ -180,7 +180,46 @@ def divergence_reason(model: Any, physics_dt_s: float) -> str | None:
     tau = float(controller.latency_s)
     if controller.delay_mode == "appendix" and not b * tau < math.pi / 2:
         return f"the yaw would diverge: drag {b:.3g}/s x latency {tau:g} s >= pi/2"
+    if _rk4_growth(model, physics_dt_s) > 1.0 + 1e-9:
+        return (f"rudder authority x gains too stiff for the {physics_dt_s * 1000:g} ms physics step "
+                "(the step itself would make the heading oscillation grow)")
     return None
+
+
+def _rk4_growth(model: Any, dt_s: float) -> float:
+    """Largest |RK4 amplification| per step of the delay-free heading loop linearised about its set point.
+
+    ``x'' + (derivative + damping) x' + stiffness x = 0``, coefficients from
+    :func:`mavsail.model.dynamics.linear_coefficients`. Above 1 the fixed step itself makes the oscillation
+    grow, whatever the physics says (the rudder limit then bounds it, at yaw rates of hundreds of rad/s).
+    """
+    from mavsail.model.dynamics import linear_coefficients
+
+    stiffness, derivative, damping = linear_coefficients(model)
+    worst = 0.0
+    for lam in np.roots([1.0, derivative + damping, stiffness]):
+        z = complex(lam) * dt_s
+        worst = max(worst, abs(1 + z + z * z / 2 + z**3 / 6 + z**4 / 24))
+    return worst
+
+
+def oscillation_warning(model: Any) -> str | None:
+    """A warning when the latency is at or past the loop's critical delay (the heading will not settle).
+
+    Not a refusal: the paper's figure 10 studies exactly this, and the rudder limit bounds the oscillation.
+    """
+    latency = float(model.controller.latency_s)
+    if latency <= 0.0 or model.controller.gp <= 0.0:
+        return None
+    from mavsail.model.critical import critical_latency_s  # closed form: microseconds, no scipy
+
+    try:
+        critical = critical_latency_s(model)
+    except (ValueError, ArithmeticError):  # no loop gain: nothing to warn about
+        return None
+    if not latency >= critical:
+        return None
+    return f"heading will oscillate: latency {latency:g}s >= critical {critical:.3g}s"
 
 
 def _finite(*values: float) -> bool:
@@ -850,6 +889,10 @@ class Vehicle:
             if name == "CRUISE_SPEED":
                 self._speed_m_s = value
             self._set_model(new_model)
+            warning = oscillation_warning(check_model)
+            if warning is not None:
+                log.warning("%s: %s", name, warning)
+                self._statustext(mavlink.MAV_SEVERITY_WARNING, warning)
         elif name == "GUID_TIMEOUT":
             self._apply_guided_timeout()
         elif name in _NAV_PARAM_NAMES:
