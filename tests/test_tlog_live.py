@@ -106,3 +106,52 @@ def test_discard_cuts_an_appended_log_back_and_removes_a_new_one(tmp_path):
     new.discard()
     new.discard()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["old.tlog"]
+
+
+def _stamps(path: Path) -> list[float]:
+    log = mavutil.mavlink_connection(str(path))
+    stamps = []
+    while (m := log.recv_match()) is not None:
+        if m.get_type() != "BAD_DATA":
+            stamps.append(m._timestamp)
+    log.close()
+    return stamps
+
+
+def test_a_log_appended_after_a_speedup_run_keeps_its_time_going_forward(tmp_path, gcs, mavsail_run):
+    """At --speedup 50 the stamps run ahead of the wall clock; a second run's used to start behind them."""
+    tlog = tmp_path / "fast.tlog"
+    first = mavsail_run("--out", gcs.out_url, "--tlog", str(tlog), "--speedup", "50")
+    gcs.wait_heartbeat()
+    time.sleep(2.0)  # about 100 s of boat time
+    assert first.stop() == 0
+    first_last = _stamps(tlog)[-1]
+    assert first_last > time.time() + 30.0  # ahead of the wall clock: the case that went wrong
+    second = mavsail_run("--out", gcs.out_url, "--tlog", str(tlog))
+    assert "time goes on from the earlier log" in second.wait_for_line("appended after")
+    gcs.wait_heartbeat()
+    assert second.stop() == 0
+    stamps = _stamps(tlog)
+    assert all(b >= a for a, b in zip(stamps, stamps[1:], strict=False)), "time went backwards"
+    assert stamps[-1] > first_last
+
+
+def test_last_stamp_walks_mavlink1_mavlink2_and_signed_records_and_stops_at_a_torn_tail(tmp_path):
+    from mavsail.shell.tlog import last_stamp_us
+
+    path = tmp_path / "mixed.tlog"
+    codec = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    v2 = mavlink2.MAVLink_heartbeat_message(11, 3, 0, 0, 0, 3).pack(codec)
+    codec.signing.secret_key = b"k" * 32
+    codec.signing.sign_outgoing = True
+    signed = mavlink2.MAVLink_heartbeat_message(11, 3, 0, 0, 0, 3).pack(codec)
+    assert len(signed) == len(v2) + 13
+    v1 = bytes([0xFE, 9]) + bytes(4) + bytes(9) + bytes(2)  # a MAVLink 1 frame of a 9-byte payload
+    records = [(1_000_000, v1), (2_000_000, v2), (3_000_000, signed)]
+    data = b"".join(t.to_bytes(8, "big") + p for t, p in records)
+    path.write_bytes(data)
+    assert last_stamp_us(path) == 3_000_000
+    path.write_bytes(data + (4_000_000).to_bytes(8, "big") + v2[:5])  # a record cut short
+    assert last_stamp_us(path) == 3_000_000
+    assert last_stamp_us(path, length=len(data) - len(signed) - 8) == 2_000_000
+    assert last_stamp_us(tmp_path / "absent.tlog") is None

@@ -400,6 +400,8 @@ def _build_boat(args: argparse.Namespace, lock: ParamsFileLock | None) -> tuple[
                      f"latency {args.latency:g} ms + jitter 0..{args.jitter:g} ms each way")
     if tlog is not None:
         earlier = f" (appended after {tlog.start_bytes} bytes of an earlier log)" if tlog.start_bytes else ""
+        if tlog.shifted_s > 0.0:
+            earlier += f"; its time goes on from the earlier log's last record, {tlog.shifted_s:.1f} s ahead"
         lines.append(f"tlog: {args.tlog}{earlier}")
     return boat, lines
 

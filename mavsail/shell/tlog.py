@@ -12,8 +12,10 @@ everything up to the last flush. Records are gathered in memory and written whol
 (the live loop calls it about once a second), so the file always ends on a record boundary.
 
 An existing ``FILE`` is appended to, never truncated (MAVProxy's ``--append-log``): a second run adds its
-packets after the first's. :meth:`TlogWriter.discard` (a start that failed) cuts the file back to the length
-it had, or removes it if it did not exist, so an older log is left exactly as it was.
+packets after the first's. Its time line continues after the earlier log's last record: a run at ``--speedup``
+leaves stamps ahead of the wall clock, and a log whose time went backwards confuses the tools that plot it.
+:meth:`TlogWriter.discard` (a start that failed) cuts the file back to the length it had, or removes it if it
+did not exist, so an older log is left exactly as it was.
 """
 
 from __future__ import annotations
@@ -28,6 +30,39 @@ logger = logging.getLogger(__name__)
 _STAMP = struct.Struct(">Q")
 #: buffered bytes that trigger a write before the next flush (bounds memory at a high speedup)
 _FLUSH_BYTES = 256 * 1024
+
+
+#: the largest earlier log :func:`last_stamp_us` walks (a bigger one is appended to without the check)
+_WALK_MAX_BYTES = 256 * 1024 * 1024
+
+
+def last_stamp_us(path: str | os.PathLike[str], length: int | None = None) -> int | None:
+    """The timestamp of the last whole record in the first ``length`` bytes of a tlog, or None.
+
+    Records are walked from the start (a tlog has no index): an 8-byte stamp, then a MAVLink 1 (0xFE) or 2
+    (0xFD, signed when incompat_flags bit 0 is set) packet whose length its header gives. The walk stops at
+    the first byte that does not start a packet (a log another tool wrote differently, a torn tail).
+    """
+    try:
+        with open(path, "rb") as f:
+            data = f.read(_WALK_MAX_BYTES if length is None else min(length, _WALK_MAX_BYTES))
+    except OSError:
+        return None
+    last = None
+    pos, end = 0, len(data)
+    while pos + 8 + 2 <= end:
+        magic, payload = data[pos + 8], data[pos + 9]
+        if magic == 0xFE:
+            size = 6 + payload + 2
+        elif magic == 0xFD and pos + 10 < end:
+            size = 10 + payload + 2 + (13 if data[pos + 10] & 0x01 else 0)
+        else:
+            break
+        if pos + 8 + size > end:
+            break
+        last = _STAMP.unpack_from(data, pos)[0]
+        pos += 8 + size
+    return last
 
 
 class TlogWriter:
@@ -54,6 +89,14 @@ class TlogWriter:
         self._fd: int | None = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
         #: the length of the log this run appends to (0 for a new file); discard() cuts back to it
         self.start_bytes = os.fstat(self._fd).st_size
+        #: how far this run's time line was moved on to start after the earlier log's last record
+        self.shifted_s = 0.0
+        if self.start_bytes:
+            last_us = last_stamp_us(self.path, self.start_bytes)
+            if last_us is not None and last_us / 1e6 >= self.epoch_unix_s:
+                shifted = last_us / 1e6 + 1e-3
+                self.shifted_s = shifted - self.epoch_unix_s
+                self.epoch_unix_s = shifted
         self._buffer = bytearray()
         self.packets = 0
         self.bytes = 0
