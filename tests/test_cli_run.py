@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import run_cli
+from conftest import MavsailProcess, run_cli
 from pymavlink import mavutil
 
 from mavsail.shell.paramfile import load_params_file
@@ -31,6 +31,7 @@ def _error_lines(stderr: str) -> list[str]:
     ["--out", "udp:127.0.0.1:1"],
     ["--seed", "-1"],
     ["--signing-passphrase", ""],
+    ["--out", "udpout:127.0.0.1:15999", "--out", "udpout:localhost:15999"],  # the same place twice
 ])
 def test_bad_flag_exits_2_with_one_error_line(flags):
     result = run_cli(*flags)
@@ -388,3 +389,17 @@ def test_an_existing_params_file_is_not_rewritten_until_a_parameter_changes(tmp_
     assert params.read_text() == "# my tuning\nHDG_GP 0.2\n"  # comments survive a run with no change
     assert boat.stop() == 0
     assert params.read_text() == "# my tuning\nHDG_GP 0.2\n"
+
+
+def test_two_listeners_on_port_0_are_not_a_duplicate(tmp_path):
+    """udpin:...:0 twice is two ground-station ports, each its own (the OS picks them)."""
+    boat = MavsailProcess(["--out", "udpin:127.0.0.1:0", "--out", "udpin:127.0.0.1:0"], cwd=tmp_path)
+    try:
+        deadline = time.monotonic() + 10.0
+        ports: set[str] = set()
+        while len(ports) < 2 and time.monotonic() < deadline:
+            ports = {line.rsplit(":", 1)[-1] for line in list(boat.lines) if "listening on udpin" in line}
+            time.sleep(0.05)
+        assert len(ports) == 2, boat.stderr
+    finally:
+        assert boat.stop() == 0

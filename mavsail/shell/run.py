@@ -299,6 +299,12 @@ def _build_boat(args: argparse.Namespace, lock: ParamsFileLock | None) -> tuple[
     from mavsail.vehicle import Vehicle, VehicleConfig
 
     addresses: list[LinkAddress] = args.out or [parse_link_url(DEFAULT_OUT)]
+    seen: set[LinkAddress] = set()
+    for address in addresses:
+        if address in seen and address.port != 0:  # two udpin/tcpin on port 0 are two listeners
+            raise UsageError(f"--out {address.url} is given twice (a ground station there would get every "
+                             "packet twice)")
+        seen.add(address)
     scenario = load_live_scenario(args.scenario) if args.scenario is not None else None
     home = args.home or Home(*DEFAULT_HOME)
     if scenario is not None and args.home is None:
