@@ -36,7 +36,7 @@ def upload(gcs, items):
     return ack
 
 
-def sail(gcs, seconds, on_message):
+def sail(gcs, seconds, on_message=None):
     gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 10)  # AUTO
     gcs.run_for(seconds, on_message)
@@ -63,7 +63,9 @@ def test_a_plan_with_servo_relay_camera_and_delay_items_is_stored_and_sailed():
         elif m.get_type() == "GLOBAL_POSITION_INT":
             positions.append((t, *vehicle.position_ne_m))
 
-    sail(gcs, 120.0, watch)
+    texts = []
+    sail(gcs, 120.0, lambda t, m: texts.append(m.text) if m.get_type() == "STATUSTEXT" else watch(t, m))
+    assert texts.count("Delaying 20 sec") == 1, texts  # Rover's do_nav_delay, once
     seqs = [s for s, _ in reached]
     assert seqs[:2] == [2, 5] and 6 in seqs, reached  # the waypoint, the delay, then the next waypoint
     t_wp, t_delay = reached[0][1], reached[1][1]
@@ -129,3 +131,46 @@ def test_a_timed_loiter_says_when_it_starts_and_ends_as_rover_does():
     (t_end,) = [t for t, text in events if text == "Finished active loiter"]
     (t_reached,) = [t for t, text in events if text == "reached 1"]
     assert 19.0 <= t_end - t_start <= 21.0 and abs(t_reached - t_end) < 0.5, events
+
+
+def _speed_log(gcs, seconds):
+    speeds = []
+
+    def watch(t, m):
+        if m.get_type() == "VFR_HUD":
+            speeds.append((t, m.groundspeed))
+
+    gcs.run_for(seconds, watch)
+    return speeds
+
+
+HELD_SPEED_PLAN = [
+    (M.MAV_CMD_CONDITION_DELAY, (10, 0, 0, 0), None),
+    (M.MAV_CMD_DO_CHANGE_SPEED, (1, 2.0, -1, 0), None),
+    (WP, (0, 0, 0, 0), (600.0, 0.0)),
+]
+
+
+def test_held_items_survive_a_pause_and_their_delay_starts_again_on_resume():
+    """AP_Mission::resume restarts the do command: the CONDITION_DELAY counts its 10 s from the resume."""
+    vehicle, gcs = make()
+    assert upload(gcs, HELD_SPEED_PLAN).type == M.MAV_MISSION_ACCEPTED
+    sail(gcs, 3.0, None)
+    gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 4)  # HOLD: the mission pauses
+    gcs.run_for(2.0)
+    gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 10)  # AUTO again
+    resumed = gcs.now_s
+    speeds = _speed_log(gcs, 15.0)
+    slow = [t for t, v in speeds if abs(v - 2.0) < 0.05]
+    assert slow, speeds
+    assert 9.5 <= min(slow) - resumed <= 11.0, (min(slow) - resumed)
+
+
+def test_a_new_upload_drops_the_items_the_old_mission_held_back():
+    vehicle, gcs = make()
+    assert upload(gcs, HELD_SPEED_PLAN).type == M.MAV_MISSION_ACCEPTED
+    sail(gcs, 3.0, None)
+    cruise = vehicle.param_values()["CRUISE_SPEED"]
+    assert upload(gcs, [(WP, (0, 0, 0, 0), (600.0, 0.0))]).type == M.MAV_MISSION_ACCEPTED
+    speeds = _speed_log(gcs, 20.0)
+    assert speeds and all(abs(v - cruise) < 0.05 for _, v in speeds), speeds

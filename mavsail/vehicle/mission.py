@@ -379,8 +379,8 @@ def check_item(item: MissionItem, mission_type: int) -> int:
             return M.MAV_MISSION_INVALID_PARAM4
     elif cmd == M.MAV_CMD_NAV_DELAY:
         if not (p1 == -1.0 or 0.0 <= p1 <= 86_400.0):
-            return M.MAV_MISSION_INVALID_PARAM1  # seconds, or -1: wait until the time of day in params 2-4
-        if p1 == -1.0 and not (0.0 <= p2 <= 23.0 and 0.0 <= p3 <= 59.0 and 0.0 <= p4 <= 59.0):
+            return M.MAV_MISSION_INVALID_PARAM1  # seconds; -1 (or 0, as Rover reads it): the time of day
+        if p1 <= 0.0 and not (0.0 <= p2 <= 23.0 and 0.0 <= p3 <= 59.0 and 0.0 <= p4 <= 59.0):
             return M.MAV_MISSION_INVALID_PARAM2
     elif cmd == M.MAV_CMD_CONDITION_DELAY:
         if not 0.0 <= p1 <= 86_400.0:

@@ -279,6 +279,8 @@ class Navigator:
         #: DO_ items held back by a CONDITION_DELAY / CONDITION_DISTANCE: (condition item, when it began,
         #: the items after it); a new navigation item drops them, as AP_Mission does
         self._deferred: tuple[MissionItem, float, list[MissionItem]] | None = None
+        #: the navigation item those DO_ items belong to (started again, it gets them back, timer restarted)
+        self._deferred_seq: int | None = None
         self._last_dest: tuple[float, float] | None = None
         self._speed_m_s: float | None = None
         self._restart_here = False
@@ -361,6 +363,7 @@ class Navigator:
         self._item_ne = item_ne
         self.mission_version = version
         self._jumps = {}
+        self._deferred, self._deferred_seq = None, None  # held DO_ items of the old list go with it
         if len(items) <= 1:
             self._mission_state = MISSION_STATE_NO_MISSION
             self.current_seq = 0
@@ -515,6 +518,8 @@ class Navigator:
             seq = 1
         if not 1 <= seq < len(self._items):
             return False
+        if seq != self.current_seq:
+            self._deferred, self._deferred_seq = None, None  # a jump drops held DO_ items (set_current_cmd)
         self.current_seq = seq
         if self._mission_state == MISSION_STATE_COMPLETE:
             self._mission_state = MISSION_STATE_NOT_STARTED
@@ -767,16 +772,18 @@ class Navigator:
             dist_m = math.hypot(task.target_n - pose.north_m, task.target_e - pose.east_m)
             self._events.texts.append((SEVERITY_INFO, f"Reached waypoint #{task.seq} dist {dist_m:.0f}m"))
         elif self._items[task.seq].command in (CMD_NAV_LOITER_TIME, CMD_NAV_LOITER_TURNS):
-            self._events.texts.append((SEVERITY_INFO, "Finished active loiter"))  # Rover's verify_loiter_time
+            # as Rover's verify_loiter_time says it
+            self._events.texts.append((SEVERITY_WARNING, "Finished active loiter"))
         self._begin_at(task.seq + 1, now_s, pose)
 
     def _begin_at(self, seq: int, now_s: float, pose: Pose) -> None:
         """Start mission item ``seq``, running DO_ items and jumps until a navigation item begins."""
         items = self._items
         # DO_ items still held back by a condition end with their navigation item, but survive that item
-        # being started again (a resume, a mode change while armed), as AP_Mission restarts its do command
-        restarted = self._deferred if self._task is not None and self._task.seq == seq else None
-        self._deferred = None
+        # being started again (AUTO resumed, the boat armed again): AP_Mission's resume restarts its do
+        # command, so the condition's time starts again
+        restarted = self._deferred if self._deferred_seq == seq else None
+        self._deferred, self._deferred_seq = None, None
         held: list[MissionItem] | None = None  # after a condition: the DO_ items it holds back
         for _ in range(_MAX_ITEMS_PER_ADVANCE):
             if seq >= len(items):
@@ -812,8 +819,10 @@ class Navigator:
             self._task = task
             self._events.current_seq = seq
             self.current_seq = seq
-            if held is None and restarted is not None:
-                self._deferred = restarted
+            if held is not None:
+                self._deferred_seq = seq
+            elif restarted is not None:
+                self._deferred, self._deferred_seq = (restarted[0], now_s, restarted[2]), seq
             return
         self._events.texts.append((SEVERITY_WARNING, "Mission stopped: DO_JUMP loop with no waypoint"))
         self._mission_complete()
@@ -882,16 +891,16 @@ class Navigator:
             return task
         if cmd == CMD_NAV_DELAY:
             # Rover stops for the delay; a sailing boat cannot, so it circles where it is for that long.
-            # The time-of-day form (param1 -1) needs a clock the navigator does not have: skipped.
-            if item.param1 < 0.0:
+            # param1 <= 0 is Rover's time-of-day form (params 2-4, UTC), which needs a clock the navigator
+            # does not have: skipped.
+            if not item.param1 > 0.0:
                 return None
-            task = self._leg_task(
-                seq, pose.north_m, pose.east_m, pose.north_m, pose.east_m, p.wp_radius_m, then="circle",
-                now_s=now_s,
+            task = self._circle_task(
+                seq, pose.north_m, pose.east_m, p.loiter_radius_m, True, now_s, forever=False
             )
-            task.radius_m = p.loiter_radius_m
             task.hold_s = float(item.param1)
-            self._arrive(task, now_s, pose)
+            task.until_s = now_s + task.hold_s
+            self._events.texts.append((SEVERITY_INFO, f"Delaying {item.param1:.0f} sec"))  # do_nav_delay
             return task
         if cmd == CMD_NAV_RETURN_TO_LAUNCH:
             # as Rover's verify_RTL: the item is done on arrival; the mission goes on to the next item, or

@@ -1313,8 +1313,8 @@ class Vehicle:
             self.navigator.clear_output()  # no stale target in NAV_CONTROLLER_OUTPUT (updated when armed)
             if not isinstance(mode, self._navigator_mode_types):
                 self.navigator.stop()  # a mission pauses; GUIDED starts with no target
-        if self.armed:
-            mode.on_arm(now_s)
+        # no on_arm here when already armed: enter() starts the mode from where the boat is (a second start
+        # of a mission item repeated its STATUSTEXT)
         self._guide_now()
         self._statustext(mavlink.MAV_SEVERITY_INFO, f"Mode {mode.name}")
         return _ACCEPTED
