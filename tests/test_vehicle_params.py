@@ -255,8 +255,11 @@ def _joined(msgs):
 
 
 def test_a_rudder_too_stiff_for_the_physics_step_is_refused_and_the_old_value_kept():
-    """BOAT_RUD_K 10000 (in range) made the 5 ms RK4 step itself unstable: yaw rates of 800 rad/s."""
+    """With no latency, BOAT_RUD_K 10000 (in range) made the 5 ms RK4 step itself grow the oscillation."""
     vehicle, gcs = make()
+    assert param_values(param_set(gcs, "CTL_LATENCY", 0.0))[0].param_value == 0.0
+    assert param_values(param_set(gcs, "BOAT_RUD_K", 5000.0))[0].param_value == pytest.approx(5000.0)
+    param_set(gcs, "BOAT_RUD_K", 50.0)
     out = param_set(gcs, "BOAT_RUD_K", 10000.0)
     (echo,) = param_values(out)
     assert echo.param_value == pytest.approx(50.0) and vehicle.param_values()["BOAT_RUD_K"] == 50.0
@@ -283,3 +286,11 @@ def test_a_latency_past_the_critical_delay_is_accepted_with_a_warning_and_oscill
 
     gcs.run_for(20.0, watch)
     assert max(rates) > 1.0  # it does not settle: the warning was true
+
+
+def test_a_boat_started_past_its_critical_delay_says_so_at_boot():
+    vehicle = Vehicle(VehicleConfig(initial_params={"CTL_LATENCY": 0.2}), T0)
+    warnings = [t for t in _joined([m for _, m in vehicle.poll(T0)]) if "oscillate" in t]
+    assert len(warnings) == 1 and "latency 0.2s" in warnings[0], warnings
+    calm = Vehicle(VehicleConfig(), T0)
+    assert not [t for t in _joined([m for _, m in calm.poll(T0)]) if "oscillate" in t]

@@ -167,7 +167,11 @@ def divergence_reason(model: Any, physics_dt_s: float) -> str | None:
     - with the drag on the *lagged* rate, as appendix 5.2 codes eq. (18) (``delay_mode="appendix"``),
       ``d rate/dt = F - b * rate(t - tau)`` decays only while ``b * tau < pi/2`` (the classic delayed
       negative feedback); beyond it the oscillation grows without limit;
-    - the fixed-step RK4 integrator needs ``b * dt`` below :data:`MAX_DAMPING_TIMES_DT`.
+    - the fixed-step RK4 integrator needs ``b * dt`` below :data:`MAX_DAMPING_TIMES_DT`;
+    - with no latency the rudder law is evaluated inside the RK4 stages, and the whole linearised loop must
+      keep its amplification per step at or below 1 (:func:`_rk4_growth`); a rudder and gains stiffer than
+      that made the step itself grow the oscillation. With a latency the law reads the delay line instead,
+      and a stiff loop shows as a critical delay below the latency (:func:`oscillation_warning`).
 
     A parameter change that breaks either made the boat's yaw rate overflow float32 within a second (and the
     telemetry encoder stop the live loop): such changes are refused instead. The paper's own scenarios have
@@ -180,7 +184,7 @@ def divergence_reason(model: Any, physics_dt_s: float) -> str | None:
     tau = float(controller.latency_s)
     if controller.delay_mode == "appendix" and not b * tau < math.pi / 2:
         return f"the yaw would diverge: drag {b:.3g}/s x latency {tau:g} s >= pi/2"
-    if _rk4_growth(model, physics_dt_s) > 1.0 + 1e-9:
+    if tau == 0.0 and _rk4_growth(model, physics_dt_s) > 1.0 + 1e-9:
         return (f"rudder authority x gains too stiff for the {physics_dt_s * 1000:g} ms physics step "
                 "(the step itself would make the heading oscillation grow)")
     return None
@@ -310,6 +314,10 @@ class Vehicle:
         self.params_version = 0
         self._apply_initial_params(config.initial_params)
         self._model = self._model_from_params(self._model)
+        warning = oscillation_warning(self._model)
+        if warning is not None:  # a scenario or params file may start the boat past its critical delay
+            log.warning("%s", warning)
+            self._statustext(mavlink.MAV_SEVERITY_WARNING, warning)
 
         # --- geometry and physics
         self.plane = geo.LocalTangentPlane(config.home_lat_deg, config.home_lon_deg)
