@@ -240,12 +240,12 @@ def test_a_breach_more_than_100_m_deep_holds_instead_of_rtl():
     upload(gcs, FENCE_60, mission_type=1, command=M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION)
     gcs.command_long(M.MAV_CMD_DO_FENCE_ENABLE, 0)
     gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
-    gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 4)  # HOLD: sails on north
+    assert vehicle.mode_name == "MANUAL"  # rudder at trim: sails on north
     gcs.run_for(60.0)
     north_m, _ = vehicle.position_ne_m
     assert north_m > 60.0 + 150.0  # well over 100 m outside
     out = gcs.command_long(M.MAV_CMD_DO_FENCE_ENABLE, 1) + gcs.run_for(1.0)
-    assert vehicle.mode_name == "HOLD"
+    assert vehicle.mode_name == "HOLD"  # not RTL
     assert "Fence breached: HOLD" in _statustexts(out)
 
 
