@@ -273,3 +273,14 @@ def test_a_second_boat_on_the_same_params_file_exits_2_and_changes_nothing(tmp_p
     third = mavsail_run("--out", gcs.out_url, "--params", str(params))  # the lock went with the first boat
     third.wait_for_line(" applied, ")
     assert third.stop() == 0
+
+
+def test_merge_keeps_a_line_that_holds_the_boats_single_precision_value_as_spelled():
+    """The boat keeps float32 (MAVLink's type): the file's 0.1 is its 0.100000001, not a change to write."""
+    import numpy as np
+
+    boat = {"HDG_GP": float(np.float32(0.1)), "HDG_GD": float(np.float32(0.3))}
+    text = "HDG_GP 0.1\nHDG_GD\t0.30  # tuned\n"
+    assert merge_params_text(text, boat) == text
+    changed = merge_params_text(text, {**boat, "HDG_GD": float(np.float32(0.4))})
+    assert changed.splitlines()[0] == "HDG_GP 0.1" and "0.4" in changed.splitlines()[1]

@@ -152,7 +152,7 @@ def merge_params_text(text: str, values: Mapping[str, float]) -> str:
         lines.pop()
     for raw in (line.removesuffix("\r") for line in lines):
         parsed = _parse_line(raw)
-        if isinstance(parsed, tuple) and parsed[0] in values and parsed[1] != float(values[parsed[0]]):
+        if isinstance(parsed, tuple) and parsed[0] in values and not _same(parsed[1], values[parsed[0]]):
             name = parsed[0]
             comment = raw[raw.index("#"):] if "#" in raw else ""
             out.append(_param_line(name, values[name]) + (f"  {comment}" if comment else ""))
@@ -163,6 +163,15 @@ def merge_params_text(text: str, values: Mapping[str, float]) -> str:
             out.append(raw)
     out.extend(_param_line(name, values[name]) for name in sorted(values) if name not in written)
     return "".join(line + newline for line in out)
+
+
+def _same(file_value: float, value: float) -> bool:
+    """True when the file already holds ``value``: exactly, or as the same single-precision number (the
+    boat keeps its values as float32, MAVLink's type, so a file's ``0.1`` is the boat's 0.100000001)."""
+    value = float(value)
+    return file_value == value or (
+        float(np.float32(value)) == value and np.float32(file_value) == np.float32(value)
+    )
 
 
 def _atomic_write_text(path: Path, text: str) -> None:
@@ -264,10 +273,28 @@ def keep_unrestored_copy(path: str | os.PathLike[str]) -> Path | None:
                 os.link(tmp, copy)  # atomic, and refuses an existing name: an earlier copy stays whole
             except FileExistsError:
                 continue
+            except OSError as exc:
+                if exc.errno not in (errno.EPERM, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EXDEV, errno.EMLINK):
+                    raise
+                if not _create_exclusive(copy, data, mode):  # no hard links here: an exclusive create
+                    continue
             return copy
         raise OSError(errno.EEXIST, f"no free name for a copy of {str(source)!r}")
     finally:
         os.unlink(tmp)
+
+
+def _create_exclusive(path: Path, data: bytes, mode: int) -> bool:
+    """Write ``data`` to a new file ``path`` (False if it exists), fsynced, with ``mode``."""
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, mode)
+    except FileExistsError:
+        return False
+    with os.fdopen(fd, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+    return True
 
 
 class ParamsFileLock:
@@ -282,10 +309,17 @@ class ParamsFileLock:
         real = Path(params_path).resolve()  # two spellings (or a symlink) of one file share one lock
         self.path = real.with_name(real.name + ".lock")
         self._fd: int | None = None
+        #: why no lock is held although the boat goes on (a read-only directory), or None
+        self.unlocked_reason: str | None = None
         while self._fd is None:
             try:
                 fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
             except OSError as exc:
+                if exc.errno in (errno.EROFS, errno.EACCES, errno.EPERM):
+                    # a read-only place: the boat still runs on the file (saves will fail and say so), but
+                    # cannot keep a second boat off it
+                    self.unlocked_reason = f"cannot create {str(self.path)!r}: {exc.strerror or exc}"
+                    return
                 raise ParamsFileError(f"cannot create lock file {str(self.path)!r}: "
                                       f"{exc.strerror or exc}") from None
             try:

@@ -268,6 +268,9 @@ def build_boat(args: argparse.Namespace) -> tuple[Boat, list[str]]:
             lock = ParamsFileLock(args.params)
         except ParamsFileError as exc:
             raise UsageError(f"--params: {exc}") from None
+        if lock.unlocked_reason is not None:
+            logger.warning("--params %s: not locked (%s); another boat on the same file would not be kept "
+                           "off it", args.params, lock.unlocked_reason)
     try:
         return _build_boat(args, lock)
     except BaseException:
