@@ -258,15 +258,37 @@ def test_lost_request_is_repeated_after_one_second(mm: MissionManager, wire: Wir
     assert mm.next_deadline() == pytest.approx(REQUEST_RETRY_S)
     assert mm.poll(0.5) == []
     (again,) = [m for _, m in wire.down(mm.poll(REQUEST_RETRY_S))]
-    assert (again.get_type(), again.seq) == ("MISSION_REQUEST_INT", 0)
+    # unanswered, the request is offered as the other kind: ArduPilot's own float MISSION_REQUEST, which
+    # scripts written against ArduPilot wait for
+    assert (req.get_type(), again.get_type(), again.seq) == ("MISSION_REQUEST_INT", "MISSION_REQUEST", 0)
     # the ground station's item is lost too: another request a second later
     (again,) = [m for _, m in wire.down(mm.poll(2 * REQUEST_RETRY_S))]
-    assert again.seq == 0
+    assert (again.get_type(), again.seq) == ("MISSION_REQUEST_INT", 0)
     now = 2.1
     for seq in range(4):
         replies = send(mm, wire, items[seq], now)
         now += 0.1
     assert replies[0].type == M.MAV_MISSION_ACCEPTED and mm.count(0) == 4
+
+
+def test_an_upload_keeps_asking_with_the_kind_of_request_the_station_answered(
+    mm: MissionManager, wire: Wire
+) -> None:
+    """A script that waits only for MISSION_REQUEST (ArduPilot's docs) answers the float re-request; from
+    then on every request is a MISSION_REQUEST, with no second's wait per item."""
+    items = square_items(4)
+    send(mm, wire, M.MAVLink_mission_count_message(1, 1, 4, 0), 0.0)  # a MISSION_REQUEST_INT it ignores
+    (again,) = [m for _, m in wire.down(mm.poll(REQUEST_RETRY_S))]
+    assert again.get_type() == "MISSION_REQUEST"
+    now = 1.1
+    for seq in range(3):
+        (req,) = send(mm, wire, items[seq], now)
+        assert (req.get_type(), req.seq) == ("MISSION_REQUEST", seq + 1)
+        now += 0.1
+    (req,) = [m for _, m in wire.down(mm.poll(now + REQUEST_RETRY_S))]  # lost later: still the same kind
+    assert (req.get_type(), req.seq) == ("MISSION_REQUEST", 3)
+    (ack,) = send(mm, wire, items[3], now + REQUEST_RETRY_S + 0.1)
+    assert ack.type == M.MAV_MISSION_ACCEPTED and mm.count(0) == 4
 
 
 def test_repeated_item_rerequests_the_next_and_repeated_last_item_is_acked_again(

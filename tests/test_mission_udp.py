@@ -55,9 +55,10 @@ def load_items(name: str, mission_type: int) -> list:
 
 
 def upload(gcs, items: list, mission_type: int, timeout_s: float = 10.0) -> int:
-    """Upload like a ground station (answer every MISSION_REQUEST_INT); return the MISSION_ACK type."""
+    """Upload like a ground station (answer every request, of either kind); return the MISSION_ACK type."""
     gcs.mav.mission_count_send(gcs.target_system, 1, len(items), mission_type)
     deadline = time.monotonic() + timeout_s
+    first = True
     while time.monotonic() < deadline:
         msg = gcs.recv(
             ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"],
@@ -68,7 +69,9 @@ def upload(gcs, items: list, mission_type: int, timeout_s: float = 10.0) -> int:
             continue
         if msg.get_type() == "MISSION_ACK":
             return msg.type
-        assert msg.get_type() == "MISSION_REQUEST_INT"  # the boat always asks for INT items
+        if first:  # the first request is the spec's MISSION_REQUEST_INT (a re-request may be the float kind)
+            assert msg.get_type() == "MISSION_REQUEST_INT"
+            first = False
         item = items[msg.seq]
         item.target_system = gcs.target_system
         gcs.mav.send(item)
@@ -273,3 +276,25 @@ def test_mavproxy_wp_load_wp_list_and_auto(tmp_path, gcs, mavsail_run) -> None:
                 proc.kill()
                 proc.wait(5)
         reader.join(5)
+
+
+def test_ardupilots_pymavlink_upload_recipe_that_waits_for_mission_request_works(gcs, mavsail_run):
+    """The upload loop of ArduPilot's pymavlink examples: wait for MISSION_REQUEST (what ArduPilot sends),
+    answer with mavwp's float MISSION_ITEM. It hung on a boat that only asked with MISSION_REQUEST_INT."""
+    boat = mavsail_run("--out", gcs.out_url)
+    gcs.wait_heartbeat()
+    loader = mavwp.MAVWPLoader(target_system=1, target_component=1)
+    loader.load(str(MISSIONS / "square.waypoints"))
+    gcs.mav.mission_count_send(1, 1, loader.count())
+    t0 = time.monotonic()
+    for _ in range(loader.count()):
+        msg = gcs.recv("MISSION_REQUEST", 5.0)
+        assert msg is not None, "no MISSION_REQUEST"
+        gcs.mav.send(loader.wp(msg.seq))
+    ack = gcs.recv("MISSION_ACK", 5.0)
+    elapsed = time.monotonic() - t0
+    assert ack is not None and ack.type == M.MAV_MISSION_ACCEPTED
+    assert elapsed < 4.0, elapsed  # one second's wait for the first request only, not one per item
+    print(f"recipe upload of {loader.count()} items: {elapsed:.2f} s")
+    assert len(download(gcs, 0)) == loader.count()
+    assert boat.stop() == 0

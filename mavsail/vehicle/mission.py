@@ -8,9 +8,12 @@ ArduPilot:
 - three independent lists, ``mission_type`` 0 (mission), 1 (fence), 2 (rally);
 - home is seq 0 of the mission list (:meth:`MissionManager.set_home`), as ArduPilot keeps it;
 - upload: ``MISSION_COUNT`` -> ``MISSION_REQUEST_INT`` (seq) ... ``MISSION_ITEM_INT`` -> ``MISSION_ACK``;
-  the legacy float ``MISSION_ITEM`` is accepted and answered with ``MISSION_REQUEST_INT`` as ArduPilot does;
-  a request unanswered for :data:`REQUEST_RETRY_S` is sent again, an upload idle for :data:`UPLOAD_TIMEOUT_S`
-  is cancelled (``MAV_MISSION_OPERATION_CANCELLED``);
+  the legacy float ``MISSION_ITEM`` is accepted too. A request unanswered for :data:`REQUEST_RETRY_S` is sent
+  again, as the other kind: ArduPilot itself asks with the float ``MISSION_REQUEST`` (MissionItemProtocol's
+  queued_request_send), and scripts written against it wait for that one, while the MAVLink spec and
+  PX4-style scripts use ``MISSION_REQUEST_INT``. Once the ground station answers, the kind it answered is
+  kept for the rest of the upload. An upload idle for :data:`UPLOAD_TIMEOUT_S` is cancelled
+  (``MAV_MISSION_OPERATION_CANCELLED``);
 - a refused, cancelled or abandoned upload leaves the previous list whole: items are buffered and the
   list is replaced only when the last item has arrived and the whole list has been checked;
 - partial write (``MISSION_WRITE_PARTIAL_LIST``, MAVProxy's ``wp param`` / ``wp changealt``): the items in
@@ -453,6 +456,10 @@ class _Upload:
     start: int = 0
     #: a partial write replaces items ``start .. count - 1`` of the stored list, the rest stays
     partial: bool = False
+    #: ask with the float MISSION_REQUEST (ArduPilot's) rather than MISSION_REQUEST_INT
+    float_requests: bool = False
+    #: the ground station answered a request: keep asking with the kind it answered
+    answered: bool = False
 
     @property
     def next_seq(self) -> int:
@@ -702,6 +709,8 @@ class MissionManager:
             ]
         if now_s - up.last_request_s >= REQUEST_RETRY_S:
             self.counters["rerequests"] += 1
+            if not up.answered:  # a script may wait for only one kind of request: offer the other
+                up.float_requests = not up.float_requests
             return [self._request(up, now_s)]
         return []
 
@@ -735,9 +744,9 @@ class MissionManager:
 
     def _request(self, up: _Upload, now_s: float) -> Outgoing:
         up.last_request_s = now_s
-        return up.link, mavlink.MAVLink_mission_request_int_message(
-            up.sysid, up.compid, up.next_seq, up.mission_type
-        )
+        kind = mavlink.MAVLink_mission_request_message if up.float_requests else (
+            mavlink.MAVLink_mission_request_int_message)
+        return up.link, kind(up.sysid, up.compid, up.next_seq, up.mission_type)
 
     def _handle_count(self, msg: mavlink.MAVLink_message, now_s: float, link: int) -> list[Outgoing]:
         mission_type = msg.mission_type
@@ -808,6 +817,7 @@ class MissionManager:
             result = check_item(item, mission_type)
         if result != ACK or item is None:
             return self._refuse(up, result, f"item {msg.seq}")
+        up.answered = True  # the kind of request last sent is one this ground station answers
         up.items.append(item)
         up.last_receive_s = now_s
         if up.next_seq < up.count:
