@@ -295,3 +295,17 @@ def test_fence_enable_command_switches_the_fence_off_and_on():
     assert result(gcs.command_long(M.MAV_CMD_DO_FENCE_ENABLE, 1), 207) == M.MAV_RESULT_ACCEPTED
     gcs.run_for(1.0)
     assert vehicle.mode_name == "RTL"
+
+
+def test_mission_current_says_mission_mode_in_auto_and_a_paused_mission_is_not_started():
+    """As ArduPilot's send_mission_current: mission_mode 1 while AUTO runs the mission; mission_state() maps
+    a stopped mission to NOT_STARTED (it never reports PAUSED)."""
+    vehicle, gcs = make()
+    upload(gcs, SQUARE_NE)
+    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 10)
+    current = [m for m in gcs.run_for(3.0) if m.get_type() == "MISSION_CURRENT"][-1]
+    assert (current.mission_state, current.mission_mode) == (M.MISSION_STATE_ACTIVE, 1)
+    gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, 4)  # HOLD
+    current = [m for m in gcs.run_for(3.0) if m.get_type() == "MISSION_CURRENT"][-1]
+    assert (current.mission_state, current.mission_mode) == (M.MISSION_STATE_NOT_STARTED, 0)

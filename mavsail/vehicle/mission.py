@@ -509,6 +509,9 @@ class MissionManager:
         self._upload: _Upload | None = None
         #: the mission's MISSION_STATE_* (the navigator's), for the MISSION_CURRENT this manager sends itself
         self.mission_state_source: Callable[[], int] | None = None
+        #: MISSION_CURRENT.mission_mode: 1 while the vehicle's mode runs the mission (ArduPilot's
+        #: current_mode_requires_mission), else 0
+        self.mission_mode_source: Callable[[], int] | None = None
         self._done: _Done | None = None
         self.current_seq = 0
         self.on_set_current: Callable[[int], bool] | None = None
@@ -995,7 +998,8 @@ class MissionManager:
     def mission_current_message(self, mission_state: int = 0) -> mavlink.MAVLink_mission_current_message:
         """A MISSION_CURRENT for the current item (``total`` = mission items excluding home)."""
         total = max(0, self.count(MISSION_TYPE_MISSION) - 1)
-        return mavlink.MAVLink_mission_current_message(self.current_seq, total, mission_state, 0)
+        mode = self.mission_mode_source() if self.mission_mode_source is not None else 0
+        return mavlink.MAVLink_mission_current_message(self.current_seq, total, mission_state, mode)
 
     _HANDLERS: dict[str, Callable[[MissionManager, Any, float, int], list[Outgoing]]] = {
         "MISSION_COUNT": _handle_count,

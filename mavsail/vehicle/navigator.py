@@ -456,9 +456,13 @@ class Navigator:
 
     @property
     def mission_state(self) -> int:
-        """MISSION_CURRENT.mission_state: NO_MISSION, NOT_STARTED, ACTIVE, PAUSED or COMPLETE."""
+        """MISSION_CURRENT.mission_state as ArduPilot reports it: NO_MISSION, NOT_STARTED, ACTIVE or COMPLETE.
+
+        A mission paused by a mode change is NOT_STARTED, not PAUSED: ArduPilot's mission_state() maps its
+        MISSION_STOPPED there and never reports PAUSED.
+        """
         if self._mission_state == MISSION_STATE_ACTIVE and self.activity != "mission":
-            return MISSION_STATE_PAUSED
+            return MISSION_STATE_NOT_STARTED
         return self._mission_state
 
     @property

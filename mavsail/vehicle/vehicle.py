@@ -363,6 +363,7 @@ class Vehicle:
             self.mission.on_guided_target = self._guided_waypoint
             self.mission.on_set_current = self._mission_set_current
             self.mission.mission_state_source = self._mission_state
+            self.mission.mission_mode_source = self._mission_mode
             try:
                 from mavsail.vehicle.navigator import NAVIGATOR_MODES, Navigator, Pose
             except ImportError:
@@ -811,6 +812,9 @@ class Vehicle:
 
     def _mission_state(self) -> int:
         return self.navigator.mission_state if self.navigator is not None else 0
+
+    def _mission_mode(self) -> int:
+        return int(self._mode.number == modes_mod.ROVER_MODE_NUMBERS["AUTO"])
 
     def _mission_current(self) -> Any:
         return self.mission.mission_current_message(self._mission_state())
