@@ -354,3 +354,33 @@ def test_setup_signing_sets_the_key_zeros_switch_it_off_and_another_sysid_is_ign
     assert "MAVLink signing key set" in texts(out)
     gcs.send(M.MAVLink_setup_signing_message(1, 1, [0] * 32, 0))
     assert vehicle.signing_key == b""  # off, even if the shell was started with a passphrase
+
+
+def test_local_position_ned_is_streamed_and_agrees_with_global_position():
+    """Rover's POSITION group sends LOCAL_POSITION_NED too (MAVSDK's position_velocity_ned was NaN)."""
+    vehicle, gcs = make(home_heading_cw_deg=60.0)
+    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    got = gcs.run_for(20.0)
+    local = [m for m in got if m.get_type() == "LOCAL_POSITION_NED"]
+    glob = [m for m in got if m.get_type() == "GLOBAL_POSITION_INT"]
+    assert len(local) >= 90 and abs(len(local) - len(glob)) <= 1  # 5 Hz, with GLOBAL_POSITION_INT
+    last_l, last_g = local[-1], glob[-1]
+    assert last_l.time_boot_ms == last_g.time_boot_ms
+    north, east = vehicle.plane.to_ne(last_g.lat / 1e7, last_g.lon / 1e7)
+    assert (last_l.x, last_l.y, last_l.z) == pytest.approx((north, east, 0.0), abs=0.02)
+    assert (last_l.vx, last_l.vy) == pytest.approx((last_g.vx / 100.0, last_g.vy / 100.0), abs=0.011)
+    assert math.hypot(last_l.x, last_l.y) > 50.0  # it moved: the numbers are not all zero
+
+
+def test_extended_sys_state_is_off_by_default_and_answers_requests():
+    vehicle, gcs = make()
+    assert not [m for m in gcs.run_for(3.0) if m.get_type() == "EXTENDED_SYS_STATE"]
+    out = gcs.command_long(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE)
+    assert only_ack(out, M.MAV_CMD_REQUEST_MESSAGE) == M.MAV_RESULT_ACCEPTED
+    (state,) = [m for m in out if m.get_type() == "EXTENDED_SYS_STATE"]
+    assert state.vtol_state == M.MAV_VTOL_STATE_UNDEFINED
+    assert state.landed_state == M.MAV_LANDED_STATE_UNDEFINED
+    out = gcs.command_long(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE, 1e6)
+    # MAVSDK asks for it so on connecting
+    assert only_ack(out, M.MAV_CMD_SET_MESSAGE_INTERVAL) == M.MAV_RESULT_ACCEPTED
+    assert 2 <= len([m for m in gcs.run_for(3.0) if m.get_type() == "EXTENDED_SYS_STATE"]) <= 4

@@ -21,6 +21,7 @@ DEFAULT_INTERVALS_S: dict[int, float] = {
     mavlink.MAVLINK_MSG_ID_HEARTBEAT: 1.0,
     mavlink.MAVLINK_MSG_ID_ATTITUDE: 0.1,
     mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 0.2,
+    mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 0.2,
     mavlink.MAVLINK_MSG_ID_VFR_HUD: 0.2,
     mavlink.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
     mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: 0.5,
@@ -31,6 +32,8 @@ DEFAULT_INTERVALS_S: dict[int, float] = {
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: 5.0,
     mavlink.MAVLINK_MSG_ID_SYSTEM_TIME: 1.0,
     mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,
+    # off unless asked for (SET_MESSAGE_INTERVAL, REQUEST_MESSAGE): MAVSDK asks for it on connecting
+    mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: math.inf,
 }
 
 #: ArduPilot's stream groups (Rover's GCS_Mavlink.cpp STREAM_* tables), restricted to what mavsail sends
@@ -41,7 +44,10 @@ DATA_STREAM_GROUPS: dict[int, tuple[int, ...]] = {
         mavlink.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT,
         mavlink.MAVLINK_MSG_ID_MISSION_CURRENT,
     ),
-    mavlink.MAV_DATA_STREAM_POSITION: (mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,),
+    mavlink.MAV_DATA_STREAM_POSITION: (
+        mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
+        mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
+    ),
     mavlink.MAV_DATA_STREAM_RC_CHANNELS: (
         mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,
         mavlink.MAVLINK_MSG_ID_RC_CHANNELS,
@@ -81,7 +87,8 @@ class StreamTable:
 
     def __init__(self, now_s: float) -> None:
         self.streams: dict[int, Stream] = {
-            msg_id: Stream(msg_id, interval, now_s) for msg_id, interval in DEFAULT_INTERVALS_S.items()
+            msg_id: Stream(msg_id, interval, now_s if interval != math.inf else math.inf)
+            for msg_id, interval in DEFAULT_INTERVALS_S.items()
         }
         # ordered so HEARTBEAT goes first when several are due together
         self._ordered = list(self.streams.values())

@@ -1760,6 +1760,16 @@ class Vehicle:
                 0,
                 int(round(heading * 100.0)) % 36000,
             )
+        if msg_id == m.MAVLINK_MSG_ID_LOCAL_POSITION_NED:
+            # north/east of the tangent plane's origin (the first home, like ArduPilot's EKF origin); z 0
+            return m.MAVLink_local_position_ned_message(
+                t_ms, self._north_m, self._east_m, 0.0, v * math.cos(h), v * math.sin(h), 0.0
+            )
+        if msg_id == m.MAVLINK_MSG_ID_EXTENDED_SYS_STATE:
+            # what ArduPilot's Rover says: neither a VTOL nor a lander
+            return m.MAVLink_extended_sys_state_message(
+                m.MAV_VTOL_STATE_UNDEFINED, m.MAV_LANDED_STATE_UNDEFINED
+            )
         if msg_id == m.MAVLINK_MSG_ID_VFR_HUD:
             return m.MAVLink_vfr_hud_message(v, v, int(round(heading)) % 360, 0, self.home_alt_m, 0.0)
         if msg_id == m.MAVLINK_MSG_ID_GPS_RAW_INT:
