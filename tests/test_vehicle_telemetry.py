@@ -230,7 +230,8 @@ def test_polling_at_next_deadline_always_makes_progress():
 
 
 def test_battery_status_streams_at_1_hz_and_agrees_with_sys_status():
-    """QGroundControl 4 reads the battery from BATTERY_STATUS: SYS_STATUS's voltage, nothing invented."""
+    """QGroundControl 4 reads the battery from BATTERY_STATUS: the same battery as SYS_STATUS's, full (a
+    script that RTLs below 20% read MAVLink's "unknown", -1, as empty and turned for home at once)."""
     vehicle, gcs = make()
     got = gcs.run_for(5.0)
     batteries = [m for m in got if m.get_type() == "BATTERY_STATUS"]
@@ -239,7 +240,8 @@ def test_battery_status_streams_at_1_hz_and_agrees_with_sys_status():
     battery = batteries[-1]
     assert battery.voltages[0] == sys_status.voltage_battery
     assert battery.voltages[1:] == [65535] * 9  # cells not measured: UINT16_MAX, as the spec asks
-    assert battery.current_battery == sys_status.current_battery == -1
-    assert battery.battery_remaining == sys_status.battery_remaining == -1
+    assert battery.current_battery == sys_status.current_battery == 30  # 0.3 A: the electronics
+    assert battery.battery_remaining == sys_status.battery_remaining == 100
+    assert battery.current_consumed == battery.energy_consumed == -1  # not counted
     gcs.send(M.MAVLink_request_data_stream_message(1, 1, M.MAV_DATA_STREAM_EXTRA3, 0, 0))
     assert count(gcs.run_for(3.0), "BATTERY_STATUS") == 0  # ArduPilot's EXTRA3 group

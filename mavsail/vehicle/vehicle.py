@@ -104,6 +104,11 @@ CAPABILITIES = (
 #: reported as ArduPilot 4.5.0 official (major << 24 | minor << 16 | patch << 8 | FIRMWARE_VERSION_TYPE)
 #: the autopilot battery's voltage in SYS_STATUS and BATTERY_STATUS, millivolts (a 3S pack, full)
 BATTERY_MV = 12600
+#: its current, centiamps: the electronics alone (a sailing boat has no motor to draw more)
+BATTERY_CA = 30
+#: its charge, percent: kept full (a solar panel tops it up), as SITL's simulated battery starts; scripts
+#: that RTL below some percentage misread the MAVLink "unknown" (-1) as empty
+BATTERY_REMAINING_PCT = 100
 FLIGHT_SW_VERSION = (4 << 24) | (5 << 16) | (0 << 8) | mavlink.FIRMWARE_VERSION_TYPE_OFFICIAL
 
 _SENSORS = (
@@ -1789,14 +1794,14 @@ class Vehicle:
         if msg_id == m.MAVLINK_MSG_ID_SYS_STATUS:
             present, enabled, health = self._sys_status_bits()
             return m.MAVLink_sys_status_message(
-                present, enabled, health, 50, BATTERY_MV, -1, -1, 0, 0, 0, 0, 0, 0
+                present, enabled, health, 50, BATTERY_MV, BATTERY_CA, BATTERY_REMAINING_PCT, 0, 0, 0, 0, 0, 0
             )
         if msg_id == m.MAVLINK_MSG_ID_BATTERY_STATUS:
-            # the autopilot's own battery, as SYS_STATUS says: 12.6 V, current and charge not measured
+            # the autopilot's own battery, as SYS_STATUS says: 12.6 V, 0.3 A, full; consumption not counted
             # (QGroundControl 4 draws its battery widget from this message, not from SYS_STATUS)
             return m.MAVLink_battery_status_message(
                 0, m.MAV_BATTERY_FUNCTION_ALL, m.MAV_BATTERY_TYPE_LIPO, 32767, [BATTERY_MV] + [65535] * 9,
-                -1, -1, -1, -1, 0, m.MAV_BATTERY_CHARGE_STATE_OK,
+                BATTERY_CA, -1, -1, BATTERY_REMAINING_PCT, 0, m.MAV_BATTERY_CHARGE_STATE_OK,
             )
         if msg_id == m.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW:
             return m.MAVLink_servo_output_raw_message(
