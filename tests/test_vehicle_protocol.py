@@ -384,3 +384,19 @@ def test_extended_sys_state_is_off_by_default_and_answers_requests():
     # MAVSDK asks for it so on connecting
     assert only_ack(out, M.MAV_CMD_SET_MESSAGE_INTERVAL) == M.MAV_RESULT_ACCEPTED
     assert 2 <= len([m for m in gcs.run_for(3.0) if m.get_type() == "EXTENDED_SYS_STATE"]) <= 4
+
+
+def test_do_set_servo_moves_a_spare_output_and_refuses_the_rudder_and_throttle():
+    """MAVProxy's ``servo set 5 1900``: a spare output shows in SERVO_OUTPUT_RAW; channels with a function
+    (1 rudder, 3 throttle) or none at all are FAILED, as ArduPilot's ServoRelayEvents::do_set_servo."""
+    vehicle, gcs = make()
+    for channel, pwm in ((5, 1900), (12, 1100)):
+        assert only_ack(gcs.command_long(M.MAV_CMD_DO_SET_SERVO, channel, pwm), 183) == M.MAV_RESULT_ACCEPTED
+    servo = [m for m in gcs.run_for(1.0) if m.get_type() == "SERVO_OUTPUT_RAW"][-1]
+    assert (servo.servo5_raw, servo.servo12_raw, servo.servo3_raw) == (1900, 1100, 1500)
+    assert servo.servo1_raw == 1500 and servo.servo2_raw == 0  # the rudder at trim; an unused output
+    for channel in (1, 3, 17, 0):
+        assert only_ack(gcs.command_long(M.MAV_CMD_DO_SET_SERVO, channel, 1900), 183) == M.MAV_RESULT_FAILED
+    assert only_ack(gcs.command_long(M.MAV_CMD_DO_SET_SERVO, 5, math.nan), 183) == M.MAV_RESULT_DENIED
+    servo = [m for m in gcs.run_for(1.0) if m.get_type() == "SERVO_OUTPUT_RAW"][-1]
+    assert (servo.servo1_raw, servo.servo5_raw) == (1500, 1900)  # nothing the refusals touched moved

@@ -104,6 +104,8 @@ CAPABILITIES = (
 #: reported as ArduPilot 4.5.0 official (major << 24 | minor << 16 | patch << 8 | FIRMWARE_VERSION_TYPE)
 #: the autopilot battery's voltage in SYS_STATUS and BATTERY_STATUS, millivolts (a 3S pack, full)
 BATTERY_MV = 12600
+#: outputs in SERVO_OUTPUT_RAW (servo1..16); 1 is the rudder, 3 the throttle, the rest DO_SET_SERVO's
+SERVO_CHANNELS = 16
 #: its current, centiamps: the electronics alone (a sailing boat has no motor to draw more)
 BATTERY_CA = 30
 #: its charge, percent: kept full (a solar panel tops it up), as SITL's simulated battery starts; scripts
@@ -350,6 +352,7 @@ class Vehicle:
         self._manual_rudder_left_deg = 0.0
         self._manual_pwm = 1500
         self._manual_until_s = -math.inf
+        self._servo_pwm: dict[int, int] = {}  # DO_SET_SERVO on the spare outputs
         self._refresh_state(self._boot_s)
 
         # --- missions and navigation (issue 4): MissionManager and Navigator, when their modules are there
@@ -450,6 +453,7 @@ class Vehicle:
             mavlink.MAV_CMD_MISSION_START: self._cmd_mission_start,
             mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: self._cmd_set_mission_current,
             mavlink.MAV_CMD_DO_FENCE_ENABLE: self._cmd_fence_enable,
+            mavlink.MAV_CMD_DO_SET_SERVO: self._cmd_do_set_servo,
             mavlink.MAV_CMD_DO_SET_SAFETY_SWITCH_STATE: self._cmd_safety_switch,
             mavlink.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: self._cmd_reboot,
         }
@@ -1598,6 +1602,23 @@ class Vehicle:
             self._pending.append((None, self._param_value_msg(params_mod.PARAM_INDEX["FENCE_ENABLE"])))
         return _ACCEPTED
 
+    def _cmd_do_set_servo(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
+        """DO_SET_SERVO on a spare output (2, 4..16): it shows in SERVO_OUTPUT_RAW, as ArduPilot's does.
+
+        Channels 1 (rudder) and 3 (throttle) have a function, and ArduPilot's ServoRelayEvents refuses
+        those, as it refuses a channel it has not: FAILED.
+        """
+        if not _finite(c.p1, c.p2) or c.p1 != math.floor(c.p1) or c.p2 != math.floor(c.p2):
+            return _DENIED
+        channel, pwm = int(c.p1), int(c.p2)
+        if not 0 <= pwm <= 65535:
+            return _DENIED
+        if not 1 <= channel <= SERVO_CHANNELS or channel in (1, 3):
+            self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Servo {channel}: not a spare output")
+            return _FAILED
+        self._servo_pwm[channel] = pwm
+        return _ACCEPTED
+
     def _cmd_mission_start(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
         number = modes_mod.ROVER_MODE_NUMBERS["AUTO"]
         if number not in self._modes:
@@ -1804,17 +1825,14 @@ class Vehicle:
                 BATTERY_CA, -1, -1, BATTERY_REMAINING_PCT, 0, m.MAV_BATTERY_CHARGE_STATE_OK,
             )
         if msg_id == m.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW:
+            spare = self._servo_pwm
             return m.MAVLink_servo_output_raw_message(
                 int((now_s - self._boot_s) * 1e6) & 0xFFFFFFFF,
                 0,
                 self._servo_rudder_pwm(),
-                0,
+                spare.get(2, 0),
                 1500,
-                0,
-                0,
-                0,
-                0,
-                0,
+                *(spare.get(ch, 0) for ch in range(4, SERVO_CHANNELS + 1)),
             )
         if msg_id == m.MAVLINK_MSG_ID_RC_CHANNELS:
             ch1 = self._manual_pwm if now_s < self._manual_until_s else 1500
