@@ -53,7 +53,8 @@ def test_a_running_boat_has_not_imported_scipy_or_the_sim_command():
     names = _imported(stderr)
     assert "mavsail.vehicle.vehicle" in names and "mavsail.shell.loop" in names  # the parse is working
     assert not {n for n in names if n == "scipy" or n.startswith("scipy.")}, "scipy imported by mavsail run"
-    assert "mavsail.simcli" not in names and "mavsail.model.critical" not in names
+    # mavsail.model.critical may load (the boat warns from its closed-form critical_latency_s), its scipy not
+    assert "mavsail.simcli" not in names
 
 
 def test_a_broken_sim_command_does_not_break_run():
