@@ -271,12 +271,20 @@ def test_lost_request_is_repeated_after_one_second(mm: MissionManager, wire: Wir
     assert replies[0].type == M.MAV_MISSION_ACCEPTED and mm.count(0) == 4
 
 
-def test_an_upload_keeps_asking_with_the_kind_of_request_the_station_answered(
+def _float_item(msg: M.MAVLink_message) -> M.MAVLink_message:
+    """The legacy float MISSION_ITEM of a MISSION_ITEM_INT (pymavlink's mavwp loads these)."""
+    return M.MAVLink_mission_item_message(
+        msg.target_system, msg.target_component, msg.seq, M.MAV_FRAME_GLOBAL_RELATIVE_ALT, msg.command,
+        msg.current, msg.autocontinue, msg.param1, msg.param2, msg.param3, msg.param4, msg.x / 1e7,
+        msg.y / 1e7, msg.z, msg.mission_type)
+
+
+def test_a_script_answering_the_float_request_with_float_items_is_asked_that_way_from_then_on(
     mm: MissionManager, wire: Wire
 ) -> None:
-    """A script that waits only for MISSION_REQUEST (ArduPilot's docs) answers the float re-request; from
-    then on every request is a MISSION_REQUEST, with no second's wait per item."""
-    items = square_items(4)
+    """ArduPilot's pymavlink example waits for MISSION_REQUEST and sends mavwp's float MISSION_ITEMs: after
+    the first item every request is a MISSION_REQUEST, with no second's wait per item."""
+    items = [_float_item(m) for m in square_items(4)]
     send(mm, wire, M.MAVLink_mission_count_message(1, 1, 4, 0), 0.0)  # a MISSION_REQUEST_INT it ignores
     (again,) = [m for _, m in wire.down(mm.poll(REQUEST_RETRY_S))]
     assert again.get_type() == "MISSION_REQUEST"
@@ -291,6 +299,49 @@ def test_an_upload_keeps_asking_with_the_kind_of_request_the_station_answered(
     assert ack.type == M.MAV_MISSION_ACCEPTED and mm.count(0) == 4
 
 
+def test_one_kind_asked_and_answered_is_kept(mm: MissionManager, wire: Wire) -> None:
+    items = square_items(3)
+    (req,) = send(mm, wire, M.MAVLink_mission_count_message(1, 1, 3, 0), 0.0)
+    (req,) = send(mm, wire, items[0], 0.1)  # answered the INT request before any re-request
+    (again,) = [m for _, m in wire.down(mm.poll(0.1 + REQUEST_RETRY_S))]  # item 1 lost: asked again
+    assert (req.get_type(), again.get_type(), again.seq) == ("MISSION_REQUEST_INT", "MISSION_REQUEST_INT", 1)
+
+
+def test_a_late_int_answer_does_not_lock_the_upload_to_float_requests(mm: MissionManager, wire: Wire) -> None:
+    """A station that answers only MISSION_REQUEST_INT, 1.05 s late (``--latency 600``): its answer to the
+    INT request arrives after the float re-request went out. The boat must keep asking INT, or it stalls."""
+    items = square_items(4)
+    pending = [(0.0 + 1.05, 0)]  # (arrival time, seq) of the station's answers to INT requests
+    send(mm, wire, M.MAVLink_mission_count_message(1, 1, 4, 0), 0.0)
+    now, result = 0.0, None
+    while now < 30.0 and result is None:
+        now = round(now + 0.05, 2)
+        out = [m for _, m in wire.down(mm.poll(now))]
+        for t, seq in [p for p in pending if p[0] <= now]:
+            pending.remove((t, seq))
+            out += send(mm, wire, items[seq], now)
+        for msg in out:
+            if msg.get_type() == "MISSION_REQUEST_INT":
+                pending.append((now + 1.05, msg.seq))
+            elif msg.get_type() == "MISSION_ACK":
+                result = msg.type
+    assert result == M.MAV_MISSION_ACCEPTED and mm.count(0) == 4, (result, now)
+
+
+def test_unsupported_ack_to_a_float_request_switches_to_int(mm: MissionManager, wire: Wire) -> None:
+    """Older MAVSDK answers a float MISSION_REQUEST with MISSION_ACK UNSUPPORTED, meaning "use INT"."""
+    items = square_items(2)
+    send(mm, wire, M.MAVLink_mission_count_message(1, 1, 2, 0), 0.0)
+    (again,) = [m for _, m in wire.down(mm.poll(REQUEST_RETRY_S))]
+    assert again.get_type() == "MISSION_REQUEST"
+    (req,) = send(mm, wire, M.MAVLink_mission_ack_message(1, 1, M.MAV_MISSION_UNSUPPORTED, 0), 1.1)
+    assert (req.get_type(), req.seq) == ("MISSION_REQUEST_INT", 0) and mm.upload_in_progress
+    (req,) = send(mm, wire, items[0], 1.2)
+    assert req.get_type() == "MISSION_REQUEST_INT"
+    (ack,) = send(mm, wire, items[1], 1.3)
+    assert ack.type == M.MAV_MISSION_ACCEPTED
+
+
 def test_repeated_item_rerequests_the_next_and_repeated_last_item_is_acked_again(
     mm: MissionManager, wire: Wire
 ) -> None:
@@ -298,9 +349,12 @@ def test_repeated_item_rerequests_the_next_and_repeated_last_item_is_acked_again
     send(mm, wire, M.MAVLink_mission_count_message(1, 1, 3, 0), 0.0)
     send(mm, wire, items[0], 0.1)
     send(mm, wire, items[1], 0.2)
-    (req,) = send(mm, wire, items[1], 0.3)  # our request for 2 was lost; the GCS resends 1
+    # a repeat just after our request for 2: both are in flight, and answering each would double every
+    # request from here on; the request stands
+    assert send(mm, wire, items[1], 0.3) == []
+    (req,) = send(mm, wire, items[1], 0.8)  # our request for 2 was lost; the GCS resends 1
     assert (req.get_type(), req.seq) == ("MISSION_REQUEST_INT", 2)
-    (ack,) = send(mm, wire, items[2], 0.4)
+    (ack,) = send(mm, wire, items[2], 0.9)
     assert ack.type == M.MAV_MISSION_ACCEPTED
     (ack,) = send(mm, wire, items[2], 1.5)  # our ack was lost; the GCS resends the last item
     assert ack.type == M.MAV_MISSION_ACCEPTED
@@ -371,7 +425,6 @@ def test_too_many_items_is_no_space(mm: MissionManager, wire: Wire) -> None:
         (M.MAV_CMD_NAV_TAKEOFF, (0, 0, 0, 0), HOME[0], 6, M.MAV_MISSION_UNSUPPORTED),
         (999, (1, 1500, 0, 0), HOME[0], 2, M.MAV_MISSION_UNSUPPORTED),  # no such MAV_CMD
         (M.MAV_CMD_NAV_DELAY, (-5, 0, 0, 0), 0.0, 2, M.MAV_MISSION_INVALID_PARAM1),
-        (M.MAV_CMD_NAV_DELAY, (-1, 25, 0, 0), 0.0, 2, M.MAV_MISSION_INVALID_PARAM2),  # hour 25
         (M.MAV_CMD_CONDITION_DELAY, (math.nan, 0, 0, 0), 0.0, 2, M.MAV_MISSION_INVALID_PARAM1),
         (M.MAV_CMD_CONDITION_DISTANCE, (-3, 0, 0, 0), 0.0, 2, M.MAV_MISSION_INVALID_PARAM1),
         (

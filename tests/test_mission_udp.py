@@ -287,14 +287,20 @@ def test_ardupilots_pymavlink_upload_recipe_that_waits_for_mission_request_works
     loader.load(str(MISSIONS / "square.waypoints"))
     gcs.mav.mission_count_send(1, 1, loader.count())
     t0 = time.monotonic()
-    for _ in range(loader.count()):
-        msg = gcs.recv("MISSION_REQUEST", 5.0)
-        assert msg is not None, "no MISSION_REQUEST"
-        gcs.mav.send(loader.wp(msg.seq))
-    ack = gcs.recv("MISSION_ACK", 5.0)
-    elapsed = time.monotonic() - t0
-    assert ack is not None and ack.type == M.MAV_MISSION_ACCEPTED
-    assert elapsed < 4.0, elapsed  # one second's wait for the first request only, not one per item
-    print(f"recipe upload of {loader.count()} items: {elapsed:.2f} s")
+    kinds, ack = [], None
+    while ack is None and time.monotonic() - t0 < 20.0:
+        msg = gcs.recv(["MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK"], 5.0)
+        assert msg is not None, f"nothing more from the boat after {kinds}"
+        if msg.get_type() == "MISSION_ACK":
+            ack = msg
+            continue
+        kinds.append((msg.get_type(), msg.seq))
+        if msg.get_type() == "MISSION_REQUEST":  # the recipe sees only these
+            gcs.mav.send(loader.wp(msg.seq))
+    assert ack is not None and ack.type == M.MAV_MISSION_ACCEPTED, kinds
+    # one ignored MISSION_REQUEST_INT for the first item, then the float kind for every item, once each
+    expected = [("MISSION_REQUEST_INT", 0)] + [("MISSION_REQUEST", i) for i in range(loader.count())]
+    assert kinds == expected, kinds
+    print(f"recipe upload of {loader.count()} items: {time.monotonic() - t0:.2f} s")
     assert len(download(gcs, 0)) == loader.count()
     assert boat.stop() == 0

@@ -11,9 +11,12 @@ ArduPilot:
   the legacy float ``MISSION_ITEM`` is accepted too. A request unanswered for :data:`REQUEST_RETRY_S` is sent
   again, as the other kind: ArduPilot itself asks with the float ``MISSION_REQUEST`` (MissionItemProtocol's
   queued_request_send), and scripts written against it wait for that one, while the MAVLink spec and
-  PX4-style scripts use ``MISSION_REQUEST_INT``. Once the ground station answers, the kind it answered is
-  kept for the rest of the upload. An upload idle for :data:`UPLOAD_TIMEOUT_S` is cancelled
-  (``MAV_MISSION_OPERATION_CANCELLED``);
+  PX4-style scripts use ``MISSION_REQUEST_INT``. The kind the ground station answered is kept for the rest of
+  the upload when it is plain: only one kind was asked for that item, or the answer is a float
+  ``MISSION_ITEM`` (a script of ArduPilot's examples); a ``MISSION_ITEM_INT`` when both were asked for could
+  be the late answer to either, so the boat goes on asking INT first. A ``MISSION_ACK UNSUPPORTED``
+  answering a float request (older MAVSDK's "use INT") switches to INT instead of ending the upload. An
+  upload idle for :data:`UPLOAD_TIMEOUT_S` is cancelled (``MAV_MISSION_OPERATION_CANCELLED``);
 - a refused, cancelled or abandoned upload leaves the previous list whole: items are buffered and the
   list is replaced only when the last item has arrived and the whole list has been checked;
 - partial write (``MISSION_WRITE_PARTIAL_LIST``, MAVProxy's ``wp param`` / ``wp changealt``): the items in
@@ -381,10 +384,10 @@ def check_item(item: MissionItem, mission_type: int) -> int:
         if p4 not in (0.0, 1.0):
             return M.MAV_MISSION_INVALID_PARAM4
     elif cmd == M.MAV_CMD_NAV_DELAY:
+        # seconds; -1 (or 0, as Rover reads it): the time of day in params 2-4, each -1 to ignore, which the
+        # boat skips (it has no UTC clock in the navigator), so they are stored as given, as AP_Mission does
         if not (p1 == -1.0 or 0.0 <= p1 <= 86_400.0):
-            return M.MAV_MISSION_INVALID_PARAM1  # seconds; -1 (or 0, as Rover reads it): the time of day
-        if p1 <= 0.0 and not (0.0 <= p2 <= 23.0 and 0.0 <= p3 <= 59.0 and 0.0 <= p4 <= 59.0):
-            return M.MAV_MISSION_INVALID_PARAM2
+            return M.MAV_MISSION_INVALID_PARAM1
     elif cmd == M.MAV_CMD_CONDITION_DELAY:
         if not 0.0 <= p1 <= 86_400.0:
             return M.MAV_MISSION_INVALID_PARAM1  # seconds
@@ -458,8 +461,10 @@ class _Upload:
     partial: bool = False
     #: ask with the float MISSION_REQUEST (ArduPilot's) rather than MISSION_REQUEST_INT
     float_requests: bool = False
-    #: the ground station answered a request: keep asking with the kind it answered
+    #: the kind of request this ground station answers is known: keep asking with it
     answered: bool = False
+    #: the kinds (True = float) asked for the item now wanted
+    asked: set[bool] = field(default_factory=set)
 
     @property
     def next_seq(self) -> int:
@@ -747,6 +752,7 @@ class MissionManager:
 
     def _request(self, up: _Upload, now_s: float) -> Outgoing:
         up.last_request_s = now_s
+        up.asked.add(up.float_requests)
         kind = mavlink.MAVLink_mission_request_message if up.float_requests else (
             mavlink.MAVLink_mission_request_int_message)
         return up.link, kind(up.sysid, up.compid, up.next_seq, up.mission_type)
@@ -805,9 +811,12 @@ class MissionManager:
         if mission_type != up.mission_type:
             return [self._ack(msg, link, mission_type, mavlink.MAV_MISSION_INVALID)]
         if msg.seq < up.next_seq:
-            # a repeat: the ground station did not see our request for the next one
+            # a repeat: the ground station did not see our request for the next one; unless that request
+            # has only just gone (two requests were in flight, and each would be answered twice from here on)
             self.counters["duplicates"] += 1
             up.last_receive_s = now_s
+            if now_s - up.last_request_s < REQUEST_RETRY_S / 2:
+                return []
             return [self._request(up, now_s)]
         if msg.seq > up.next_seq:
             return [self._ack(msg, link, mission_type, mavlink.MAV_MISSION_INVALID_SEQUENCE)]
@@ -820,7 +829,14 @@ class MissionManager:
             result = check_item(item, mission_type)
         if result != ACK or item is None:
             return self._refuse(up, result, f"item {msg.seq}")
-        up.answered = True  # the kind of request last sent is one this ground station answers
+        if not up.answered:
+            if len(up.asked) == 1:  # one kind asked for this item: the station answers that kind
+                up.answered, up.float_requests = True, next(iter(up.asked))
+            elif msg.get_type() == "MISSION_ITEM":  # both asked; a float item: an ArduPilot-style script
+                up.answered, up.float_requests = True, True
+            else:  # both asked, an INT item: the late answer to either; ask INT first again
+                up.float_requests = False
+        up.asked = set()
         up.items.append(item)
         up.last_receive_s = now_s
         if up.next_seq < up.count:
@@ -941,6 +957,11 @@ class MissionManager:
             and (up.link, up.sysid, up.compid) == (link, sysid, compid)
             and msg.mission_type == up.mission_type
         ):
+            if msg.type == mavlink.MAV_MISSION_UNSUPPORTED and up.float_requests:
+                # "ask me with MISSION_REQUEST_INT" (older MAVSDK's answer to a float request): do so
+                up.float_requests, up.answered = False, True
+                up.asked = set()
+                return [self._request(up, now_s)]
             self._upload = None
             self.counters["uploads_cancelled"] += 1
             logger.info(
