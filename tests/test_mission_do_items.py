@@ -55,17 +55,20 @@ def test_a_plan_with_servo_relay_camera_and_delay_items_is_stored_and_sailed():
     assert upload(gcs, plan).type == M.MAV_MISSION_ACCEPTED
     out = gcs.send(M.MAVLink_mission_request_int_message(1, 1, 1, 0))
     assert [m.command for m in out if m.get_type() == "MISSION_ITEM_INT"] == [M.MAV_CMD_DO_SET_SERVO]
-    reached, positions = [], []
+    reached, positions, servo5 = [], [], []
 
     def watch(t, m):
         if m.get_type() == "MISSION_ITEM_REACHED":
             reached.append((m.seq, t))
         elif m.get_type() == "GLOBAL_POSITION_INT":
             positions.append((t, *vehicle.position_ne_m))
+        elif m.get_type() == "SERVO_OUTPUT_RAW":
+            servo5.append(m.servo5_raw)
 
     texts = []
     sail(gcs, 120.0, lambda t, m: texts.append(m.text) if m.get_type() == "STATUSTEXT" else watch(t, m))
     assert texts.count("Delaying 20 sec") == 1, texts  # Rover's do_nav_delay, once
+    assert servo5 and servo5[-1] == 1900  # the mission's DO_SET_SERVO moved the spare output
     seqs = [s for s, _ in reached]
     assert seqs[:2] == [2, 5] and 6 in seqs, reached  # the waypoint, the delay, then the next waypoint
     t_wp, t_delay = reached[0][1], reached[1][1]
@@ -171,6 +174,10 @@ def test_a_new_upload_drops_the_items_the_old_mission_held_back():
     assert upload(gcs, HELD_SPEED_PLAN).type == M.MAV_MISSION_ACCEPTED
     sail(gcs, 3.0, None)
     cruise = vehicle.param_values()["CRUISE_SPEED"]
-    assert upload(gcs, [(WP, (0, 0, 0, 0), (600.0, 0.0))]).type == M.MAV_MISSION_ACCEPTED
+    # the new plan's waypoint is at seq 3 again, where the old one was: only dropping the held items on an
+    # upload (not a seq that no longer matches) keeps the old speed change from firing
+    keep_speed = (M.MAV_CMD_DO_CHANGE_SPEED, (1, cruise, -1, 0), None)
+    same_shape = [keep_speed, keep_speed, (WP, (0, 0, 0, 0), (600.0, 0.0))]
+    assert upload(gcs, same_shape).type == M.MAV_MISSION_ACCEPTED
     speeds = _speed_log(gcs, 20.0)
     assert speeds and all(abs(v - cruise) < 0.05 for _, v in speeds), speeds

@@ -264,6 +264,9 @@ def test_a_rudder_too_stiff_for_the_physics_step_is_refused_and_the_old_value_ke
     (echo,) = param_values(out)
     assert echo.param_value == pytest.approx(50.0) and vehicle.param_values()["BOAT_RUD_K"] == 50.0
     assert any("physics step" in t for t in _joined(out)), _joined(out)
+    # a latency shorter than the 5 ms step still evaluates the law inside the RK4 stages: refused the same
+    param_set(gcs, "CTL_LATENCY", 1e-6)
+    assert param_values(param_set(gcs, "BOAT_RUD_K", 10000.0))[0].param_value == pytest.approx(50.0)
 
 
 def test_a_latency_past_the_critical_delay_is_accepted_with_a_warning_and_oscillates():

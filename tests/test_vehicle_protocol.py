@@ -398,5 +398,10 @@ def test_do_set_servo_moves_a_spare_output_and_refuses_the_rudder_and_throttle()
     for channel in (1, 3, 17, 0):
         assert only_ack(gcs.command_long(M.MAV_CMD_DO_SET_SERVO, channel, 1900), 183) == M.MAV_RESULT_FAILED
     assert only_ack(gcs.command_long(M.MAV_CMD_DO_SET_SERVO, 5, math.nan), 183) == M.MAV_RESULT_DENIED
+    out = gcs.command_long(M.MAV_CMD_DO_SET_SERVO, 3, 1900)
+    texts = [m.text for m in out if m.get_type() == "STATUSTEXT"]
+    assert "ServoRelayEvent: Channel 3 is already in use" in texts
+    assert only_ack(gcs.command_long(M.MAV_CMD_DO_SET_SERVO, 6, 1500.7), 183) == M.MAV_RESULT_ACCEPTED  # 1500
     servo = [m for m in gcs.run_for(1.0) if m.get_type() == "SERVO_OUTPUT_RAW"][-1]
-    assert (servo.servo1_raw, servo.servo5_raw) == (1500, 1900)  # nothing the refusals touched moved
+    # the refusals moved nothing; the fractional PWM was truncated
+    assert (servo.servo1_raw, servo.servo5_raw, servo.servo6_raw) == (1500, 1900, 1500)

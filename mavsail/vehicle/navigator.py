@@ -71,6 +71,7 @@ CMD_CONDITION_DELAY = 112
 CMD_CONDITION_YAW = 115
 CMD_DO_JUMP = 177
 CMD_DO_CHANGE_SPEED = 178
+CMD_DO_SET_SERVO = 183
 CMD_NAV_SET_YAW_SPEED = 213
 CMD_FENCE_POLYGON_INCLUSION = 5001
 CMD_FENCE_POLYGON_EXCLUSION = 5002
@@ -194,7 +195,8 @@ class NavOutput(NamedTuple):
     ``nav_*``/``wp_*``/``xtrack_*`` fields are NAV_CONTROLLER_OUTPUT's (degrees, metres; ``xtrack_error_m``
     positive when the boat is right of its leg or outside its circle). Events: ``reached`` (seqs for
     MISSION_ITEM_REACHED, in order), ``current_seq`` (new current item for MISSION_CURRENT, or None),
-    ``statustexts`` ((severity, text) pairs), ``mode_request`` (one of :data:`MODE_NAMES`, or None).
+    ``statustexts`` ((severity, text) pairs), ``mode_request`` (one of :data:`MODE_NAMES`, or None),
+    ``servos`` ((channel, pwm) of the mission's DO_SET_SERVO items, for the vehicle to move).
     """
 
     heading_cw_deg: float | None
@@ -207,6 +209,7 @@ class NavOutput(NamedTuple):
     current_seq: int | None = None
     statustexts: tuple[tuple[int, str], ...] = ()
     mode_request: str | None = None
+    servos: tuple[tuple[int, int], ...] = ()
 
 
 @dataclass
@@ -245,6 +248,7 @@ class _Events:
     current_seq: int | None = None
     texts: list[tuple[int, str]] = field(default_factory=list)
     mode_request: str | None = None
+    servos: list[tuple[int, int]] = field(default_factory=list)
 
 
 class Navigator:
@@ -485,9 +489,11 @@ class Navigator:
 
     @property
     def has_pending_events(self) -> bool:
-        """True when items reached, texts or a mode request wait for the next :meth:`update` to report."""
+        """True when items reached, texts, servos or a mode request wait for the next :meth:`update`."""
         ev = self._events
-        return bool(ev.reached or ev.texts or ev.current_seq is not None or ev.mode_request is not None)
+        return bool(
+            ev.reached or ev.texts or ev.servos or ev.current_seq is not None or ev.mode_request is not None
+        )
 
     # ------------------------------------------------------------------ activities
     def start_mission(self, now_s: float, pose: Pose) -> bool:
@@ -645,7 +651,7 @@ class Navigator:
             if heading is not None:
                 nav_bearing = heading
         self._check_fence(pose)
-        if ev.reached or ev.current_seq is not None or ev.texts or ev.mode_request is not None:
+        if ev.reached or ev.current_seq is not None or ev.texts or ev.mode_request is not None or ev.servos:
             self._events = _Events()
             out = NavOutput(
                 heading,
@@ -658,6 +664,7 @@ class Navigator:
                 ev.current_seq,
                 tuple(ev.texts),
                 ev.mode_request,
+                tuple(ev.servos),
             )
         else:
             out = NavOutput(heading, self._speed_m_s, nav_bearing, target_bearing, wp_dist, xtrack)
@@ -832,9 +839,12 @@ class Navigator:
         self._mission_complete()
 
     def _run_do(self, item: MissionItem) -> None:
-        """Carry out one DO_ item: a speed change; the boat has no relay, spare servo or camera to work."""
+        """Carry out one DO_ item: a speed change, a servo for the vehicle to move; the boat has no relay or
+        camera to work, so the other DO_ items are passed over."""
         if item.command == CMD_DO_CHANGE_SPEED and item.param2 > 0.0:
             self._speed_m_s = float(item.param2)
+        elif item.command == CMD_DO_SET_SERVO and math.isfinite(item.param1) and math.isfinite(item.param2):
+            self._events.servos.append((int(item.param1), int(item.param2)))
 
     def _release_deferred(self, now_s: float, pose: Pose) -> None:
         """Run the DO_ items a condition held back once it holds (CONDITION_DELAY's seconds have passed,
@@ -904,7 +914,7 @@ class Navigator:
             )
             task.hold_s = float(item.param1)
             task.until_s = now_s + task.hold_s
-            self._events.texts.append((SEVERITY_INFO, f"Delaying {item.param1:.0f} sec"))  # do_nav_delay
+            self._events.texts.append((SEVERITY_INFO, f"Delaying {int(item.param1)} sec"))  # do_nav_delay
             return task
         if cmd == CMD_NAV_RETURN_TO_LAUNCH:
             # as Rover's verify_RTL: the item is done on arrival; the mission goes on to the next item, or

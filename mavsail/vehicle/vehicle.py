@@ -175,7 +175,8 @@ def divergence_reason(model: Any, physics_dt_s: float) -> str | None:
       ``d rate/dt = F - b * rate(t - tau)`` decays only while ``b * tau < pi/2`` (the classic delayed
       negative feedback); beyond it the oscillation grows without limit;
     - the fixed-step RK4 integrator needs ``b * dt`` below :data:`MAX_DAMPING_TIMES_DT`;
-    - with no latency the rudder law is evaluated inside the RK4 stages, and the whole linearised loop must
+    - with a latency shorter than the step (or none) the rudder law is evaluated inside the RK4 stages, from
+      the stage state, and the whole linearised loop must
       keep its amplification per step at or below 1 (:func:`_rk4_growth`); a rudder and gains stiffer than
       that made the step itself grow the oscillation. With a latency the law reads the delay line instead,
       and a stiff loop shows as a critical delay below the latency (:func:`oscillation_warning`).
@@ -191,7 +192,7 @@ def divergence_reason(model: Any, physics_dt_s: float) -> str | None:
     tau = float(controller.latency_s)
     if controller.delay_mode == "appendix" and not b * tau < math.pi / 2:
         return f"the yaw would diverge: drag {b:.3g}/s x latency {tau:g} s >= pi/2"
-    if tau == 0.0 and _rk4_growth(model, physics_dt_s) > 1.0 + 1e-9:
+    if tau < physics_dt_s and _rk4_growth(model, physics_dt_s) > 1.0 + 1e-9:
         return (f"rudder authority x gains too stiff for the {physics_dt_s * 1000:g} ms physics step "
                 "(the step itself would make the heading oscillation grow)")
     return None
@@ -323,8 +324,7 @@ class Vehicle:
         self._model = self._model_from_params(self._model)
         warning = oscillation_warning(self._model)
         if warning is not None:  # a scenario or params file may start the boat past its critical delay
-            log.warning("%s", warning)
-            self._statustext(mavlink.MAV_SEVERITY_WARNING, warning)
+            self._statustext(mavlink.MAV_SEVERITY_WARNING, warning)  # logged there too
 
         # --- geometry and physics
         self.plane = geo.LocalTangentPlane(config.home_lat_deg, config.home_lon_deg)
@@ -792,6 +792,8 @@ class Vehicle:
                     self._set_speed(out.speed_m_s)
                 else:
                     log.warning("mission speed %g m/s not applied: %s", out.speed_m_s, reason)
+        for channel, pwm in out.servos:  # a mission's DO_SET_SERVO
+            self._set_servo(channel, pwm)
         if out.reached or out.current_seq is not None or out.statustexts or out.mode_request is not None:
             self._pending.extend(self.mission.event_messages(out, nav.mission_state))
             for _, text in out.statustexts:
@@ -1608,16 +1610,23 @@ class Vehicle:
         Channels 1 (rudder) and 3 (throttle) have a function, and ArduPilot's ServoRelayEvents refuses
         those, as it refuses a channel it has not: FAILED.
         """
-        if not _finite(c.p1, c.p2) or c.p1 != math.floor(c.p1) or c.p2 != math.floor(c.p2):
+        if not _finite(c.p1, c.p2) or c.p1 != math.floor(c.p1):
             return _DENIED
-        channel, pwm = int(c.p1), int(c.p2)
+        channel, pwm = int(c.p1), int(c.p2)  # a fractional PWM is truncated, as ArduPilot's uint16 cast
         if not 0 <= pwm <= 65535:
             return _DENIED
-        if not 1 <= channel <= SERVO_CHANNELS or channel in (1, 3):
-            self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Servo {channel}: not a spare output")
-            return _FAILED
+        return _ACCEPTED if self._set_servo(channel, pwm) else _FAILED
+
+    def _set_servo(self, channel: int, pwm: int) -> bool:
+        """Move spare output ``channel`` to ``pwm`` (DO_SET_SERVO, as a command or a mission item)."""
+        if channel in (1, 3):
+            text = f"ServoRelayEvent: Channel {channel} is already in use"  # ArduPilot's words
+            self._statustext(mavlink.MAV_SEVERITY_INFO, text)
+            return False
+        if not 1 <= channel <= SERVO_CHANNELS:
+            return False
         self._servo_pwm[channel] = pwm
-        return _ACCEPTED
+        return True
 
     def _cmd_mission_start(self, c: _Command, now_s: float, out: list[Outgoing]) -> int:
         number = modes_mod.ROVER_MODE_NUMBERS["AUTO"]
