@@ -147,11 +147,31 @@ def test_last_stamp_walks_mavlink1_mavlink2_and_signed_records_and_stops_at_a_to
     signed = mavlink2.MAVLink_heartbeat_message(11, 3, 0, 0, 0, 3).pack(codec)
     assert len(signed) == len(v2) + 13
     v1 = bytes([0xFE, 9]) + bytes(4) + bytes(9) + bytes(2)  # a MAVLink 1 frame of a 9-byte payload
-    records = [(1_000_000, v1), (2_000_000, v2), (3_000_000, signed)]
+    t0 = int(time.time() * 1e6)
+    records = [(t0 + 1_000_000, v1), (t0 + 2_000_000, v2), (t0 + 3_000_000, signed)]
     data = b"".join(t.to_bytes(8, "big") + p for t, p in records)
     path.write_bytes(data)
-    assert last_stamp_us(path) == 3_000_000
-    path.write_bytes(data + (4_000_000).to_bytes(8, "big") + v2[:5])  # a record cut short
-    assert last_stamp_us(path) == 3_000_000
-    assert last_stamp_us(path, length=len(data) - len(signed) - 8) == 2_000_000
+    assert last_stamp_us(path) == t0 + 3_000_000
+    path.write_bytes(data + (t0 + 4_000_000).to_bytes(8, "big") + v2[:5])  # a record cut short
+    assert last_stamp_us(path) == t0 + 3_000_000
+    assert last_stamp_us(path, length=len(data) - len(signed) - 8) == t0 + 2_000_000
     assert last_stamp_us(tmp_path / "absent.tlog") is None
+
+
+def test_last_stamp_reads_only_the_tail_of_a_big_log_and_ignores_impossible_stamps(tmp_path):
+    """A big earlier log is not walked from its start (256 MiB took 3 s); junk before the tail, or a record
+    the walk cannot read there, does not matter; a stamp a year ahead is a misparse, not a time."""
+    from mavsail.shell.tlog import last_stamp_us
+
+    codec = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    hb = mavlink2.MAVLink_heartbeat_message(11, 3, 0, 0, 0, 3).pack(codec)
+    t0 = int(time.time() * 1e6)
+    tail = b"".join((t0 + i * 1000).to_bytes(8, "big") + hb for i in range(5000))  # ~100 KiB of records
+    path = tmp_path / "big.tlog"
+    path.write_bytes(b"\x00junk" * 200_000 + tail)  # 1.2 MB of something else first
+    assert last_stamp_us(path) == t0 + 4999 * 1000
+    ahead = (t0 + 365 * 86_400 * 10**6).to_bytes(8, "big") + hb
+    path.write_bytes(tail + ahead)
+    assert last_stamp_us(path) == t0 + 4999 * 1000  # the impossible one is left out
+    path.write_bytes(b"\xff" * 100_000)
+    assert last_stamp_us(path) is None  # nothing chains: no time to continue from

@@ -23,6 +23,7 @@ from __future__ import annotations
 import logging
 import os
 import struct
+import time
 from pathlib import Path
 
 logger = logging.getLogger(__name__)
@@ -32,37 +33,67 @@ _STAMP = struct.Struct(">Q")
 _FLUSH_BYTES = 256 * 1024
 
 
-#: the largest earlier log :func:`last_stamp_us` walks (a bigger one is appended to without the check)
-_WALK_MAX_BYTES = 256 * 1024 * 1024
+#: how much of the end of an earlier log :func:`last_stamp_us` reads to find its last records
+_TAIL_BYTES = 64 * 1024
+#: stamps before 2000 or more than a day ahead of now are not a tlog's (a misparse): ignored
+_STAMP_MIN_US = 946_684_800 * 1_000_000
+_STAMP_AHEAD_US = 86_400 * 1_000_000
 
 
-def last_stamp_us(path: str | os.PathLike[str], length: int | None = None) -> int | None:
-    """The timestamp of the last whole record in the first ``length`` bytes of a tlog, or None.
-
-    Records are walked from the start (a tlog has no index): an 8-byte stamp, then a MAVLink 1 (0xFE) or 2
-    (0xFD, signed when incompat_flags bit 0 is set) packet whose length its header gives. The walk stops at
-    the first byte that does not start a packet (a log another tool wrote differently, a torn tail).
-    """
-    try:
-        with open(path, "rb") as f:
-            data = f.read(_WALK_MAX_BYTES if length is None else min(length, _WALK_MAX_BYTES))
-    except OSError:
-        return None
-    last = None
-    pos, end = 0, len(data)
-    while pos + 8 + 2 <= end:
+def _walk(data: bytes, pos: int) -> tuple[list[int], bool]:
+    """Stamps of the records from ``pos``, and whether the walk reached the end (exactly, or at a torn last
+    record, which a writer killed mid-write leaves). A byte that does not start a packet ends it early."""
+    stamps: list[int] = []
+    end = len(data)
+    while pos < end:
+        if pos + 10 > end:
+            return stamps, True  # a torn record's beginning
         magic, payload = data[pos + 8], data[pos + 9]
         if magic == 0xFE:
             size = 6 + payload + 2
-        elif magic == 0xFD and pos + 10 < end:
+        elif magic == 0xFD:
+            if pos + 11 > end:
+                return stamps, True
             size = 10 + payload + 2 + (13 if data[pos + 10] & 0x01 else 0)
         else:
-            break
+            return stamps, False
         if pos + 8 + size > end:
-            break
-        last = _STAMP.unpack_from(data, pos)[0]
+            return stamps, True
+        stamps.append(_STAMP.unpack_from(data, pos)[0])
         pos += 8 + size
-    return last
+    return stamps, True
+
+
+def last_stamp_us(path: str | os.PathLike[str], length: int | None = None, now_unix_s: float | None = None,
+                  ) -> int | None:
+    """The latest timestamp of the records at the end of the first ``length`` bytes of a tlog, or None.
+
+    A tlog has no index: records are an 8-byte stamp, then a MAVLink 1 (0xFE) or 2 (0xFD, signed when
+    incompat_flags bit 0 is set) packet whose length its header gives. Only the last :data:`_TAIL_BYTES` are
+    read: the records are found from the first place in them where a plausible stamp starts a chain of
+    records that runs to the end (a small log is walked from its start). Stamps before 2000 or more than a
+    day after ``now_unix_s`` (default: now) are ignored, and None is returned when nothing chains.
+    """
+    try:
+        with open(path, "rb") as f:
+            size = os.fstat(f.fileno()).st_size if length is None else length
+            start = max(0, size - _TAIL_BYTES)
+            f.seek(start)
+            data = f.read(size - start)
+    except OSError:
+        return None
+    limit_us = int((time.time() if now_unix_s is None else now_unix_s) * 1e6) + _STAMP_AHEAD_US
+    offsets = range(1) if start == 0 else range(max(0, len(data) - 10))
+    for pos in offsets:
+        if start and data[pos + 8] not in (0xFD, 0xFE):
+            continue
+        if start and not _STAMP_MIN_US <= _STAMP.unpack_from(data, pos)[0] <= limit_us:
+            continue
+        stamps, to_end = _walk(data, pos)
+        good = [t for t in stamps if _STAMP_MIN_US <= t <= limit_us]
+        if good and (to_end or start == 0):
+            return max(good)
+    return None
 
 
 class TlogWriter:
