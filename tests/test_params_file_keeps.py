@@ -199,6 +199,40 @@ def test_lock_refuses_a_second_holder_under_any_spelling_and_is_freed_on_release
     again.release()
 
 
+def test_a_lock_file_this_user_cannot_write_still_keeps_a_second_boat_off(tmp_path, monkeypatch):
+    """Another user's 0644 lock file refuses O_RDWR (EACCES): flock on a read-only descriptor still sees the
+    first boat's lock. (The tests run as root, whom permissions do not stop, so os.open is made to refuse.)"""
+    import errno as errno_mod
+
+    params = tmp_path / "boat.parm"
+    first = ParamsFileLock(params)
+    real_open = os.open
+
+    def refuse_write(path, flags, *args):
+        if str(path).endswith(".lock") and flags & os.O_RDWR:
+            raise PermissionError(errno_mod.EACCES, "Permission denied")
+        return real_open(path, flags, *args)
+
+    monkeypatch.setattr(os, "open", refuse_write)
+    with pytest.raises(ParamsFileBusy):
+        ParamsFileLock(params)
+    first.release()
+    (tmp_path / "boat.parm.lock").write_text("")  # the other user's file stays behind
+    second = ParamsFileLock(params)  # free now: taken through the read-only descriptor
+    assert second.held and second.unlocked_reason is None
+    second.release()
+    third = ParamsFileLock(params)  # no lock file, and none can be made: the boat runs unlocked, and says so
+    assert not third.held and "cannot create" in third.unlocked_reason
+
+
+def test_merge_with_a_value_beyond_single_precision_warns_nothing():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy's overflow RuntimeWarning would raise here
+        assert merge_params_text("HDG_GP 1e39\n", {"HDG_GP": 0.1}).startswith("HDG_GP")
+
+
 # --- the command a user types -------------------------------------------------------------------------
 
 

@@ -165,13 +165,18 @@ def merge_params_text(text: str, values: Mapping[str, float]) -> str:
     return "".join(line + newline for line in out)
 
 
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
 def _same(file_value: float, value: float) -> bool:
     """True when the file already holds ``value``: exactly, or as the same single-precision number (the
     boat keeps its values as float32, MAVLink's type, so a file's ``0.1`` is the boat's 0.100000001)."""
     value = float(value)
-    return file_value == value or (
-        float(np.float32(value)) == value and np.float32(file_value) == np.float32(value)
-    )
+    if file_value == value:
+        return True
+    if not (abs(file_value) <= _FLOAT32_MAX and abs(value) <= _FLOAT32_MAX):
+        return False  # outside single precision: only exactly equal is the same (and no numpy overflow)
+    return float(np.float32(value)) == value and np.float32(file_value) == np.float32(value)
 
 
 def _atomic_write_text(path: Path, text: str) -> None:
@@ -312,16 +317,21 @@ class ParamsFileLock:
         #: why no lock is held although the boat goes on (a read-only directory), or None
         self.unlocked_reason: str | None = None
         while self._fd is None:
+            writable = True
             try:
                 fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
             except OSError as exc:
-                if exc.errno in (errno.EROFS, errno.EACCES, errno.EPERM):
-                    # a read-only place: the boat still runs on the file (saves will fail and say so), but
-                    # cannot keep a second boat off it
+                if exc.errno not in (errno.EROFS, errno.EACCES, errno.EPERM):
+                    raise ParamsFileError(f"cannot create lock file {str(self.path)!r}: "
+                                          f"{exc.strerror or exc}") from None
+                try:  # another user's lock file (0644), or a read-only place: flock works read-only too
+                    fd = os.open(self.path, os.O_RDONLY)
+                    writable = False
+                except OSError:
+                    # no lock file can exist here (a read-only directory): the boat still runs on the file
+                    # (saves fail and say so), but cannot keep a second boat off it
                     self.unlocked_reason = f"cannot create {str(self.path)!r}: {exc.strerror or exc}"
                     return
-                raise ParamsFileError(f"cannot create lock file {str(self.path)!r}: "
-                                      f"{exc.strerror or exc}") from None
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
@@ -340,8 +350,9 @@ class ParamsFileLock:
             if not same:  # the holder removed it between our open and our lock: lock the new file instead
                 os.close(fd)
                 continue
-            os.ftruncate(fd, 0)
-            os.write(fd, f"{os.getpid()}\n".encode())
+            if writable:
+                os.ftruncate(fd, 0)
+                os.write(fd, f"{os.getpid()}\n".encode())
             self._fd = fd
 
     @property
