@@ -90,6 +90,20 @@ def test_integral_term_is_clamped_anti_windup() -> None:
     assert stepper.y1_wfn_deg != off.y1_wfn_deg
 
 
+@pytest.mark.parametrize("latency_s", [0.0, 0.001, 0.05])  # the three stepping schemes
+def test_pid_settles_on_the_set_point_and_its_integral_returns_to_zero(latency_s: float) -> None:
+    """The integral sums the heading error SP - y, not the law's input (which holds the integral itself and
+    the D term): that made every y - SP = gi * I an equilibrium, and gi 0.5 settled 7.9 degrees off."""
+    controller = Controller(gp=0.1, gd=0.3, gi=0.5, integral_limit_deg_s=50.0, latency_s=latency_s)
+    stepper = YawStepper(YawModel(boat=appendix52_boat(), controller=controller), 0.0025)
+    stepper.run(90.0, int(60.0 / 0.0025))
+    assert stepper.y1_wfn_deg == pytest.approx(90.0, abs=0.01)
+    assert abs(stepper.integral_deg_s) < 0.05
+    held = stepper.integral_deg_s
+    stepper.step_rudder(10.0)  # a held rudder (MANUAL): no law acts, and the integral stands still
+    assert stepper.integral_deg_s == held
+
+
 def test_simulate_rejects_bad_arguments() -> None:
     """Bad durations, set points and record steps raise a ValueError naming the argument."""
     m = YawModel()

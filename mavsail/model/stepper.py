@@ -300,6 +300,8 @@ class YawStepper:
 
     def _finish(self, y_new: float, r_new: float, fy0: float, fr0: float, fy_end: float, fr_end: float,
                 rudder: float, error0: float) -> None:
+        # error0: the heading error (set point minus the heading the controller sees) at the step's start,
+        # which the integral term sums; not the law's input, which holds the integral itself
         size = self._size
         k = self._k
         s = k % size
@@ -360,6 +362,7 @@ class YawStepper:
             gd = self._gd
             iz = self._gi * self._integral
             e0 = sp - yl0 - gd * rl0 + iz
+            ie0 = sp - yl0  # what the integral sums: the heading error the controller sees
             eh = sp - ylh - gd * rlh + iz
             e1 = sp - yl1 - gd * rl1 + iz
             if self._noise_std == 0.0:
@@ -401,7 +404,7 @@ class YawStepper:
             a1 = accel * sin(ra1 * _DEG)
             self._a0_cache = (ra1, a1)
         else:
-            e0 = 0.0
+            ie0 = 0.0  # a held rudder (MANUAL, disarmed): the integral stands still
             ra0 = rudder_cmd
             a0 = ah = a1 = accel * sin(ra0 * _DEG)
             self._a0_cache = None
@@ -439,7 +442,7 @@ class YawStepper:
         self._rudder = ra0
         self._k = k + 1
         if self._gi != 0.0:
-            z = self._integral + e0 * dt
+            z = self._integral + ie0 * dt
             lim = self._ilim
             self._integral = lim if z > lim else (-lim if z < -lim else z)
 
@@ -458,6 +461,7 @@ class YawStepper:
             law = self._law_fn
             x0 = self._noise if t < self._noise_next_t else self._noise_at(t)
             e0 = sp - y - gd * r + iz
+            ie0 = sp - y  # what the integral sums: the heading error, not the law's input
             ra0 = law(e0, x0)
             k1r = accel * sin(ra0 * _DEG) - damp * r
             y2 = y + hh * r
@@ -478,7 +482,7 @@ class YawStepper:
             # rudder of the last stage rather than a fifth evaluation at the new state: O(dt^3) apart
             a_end = a1
         else:
-            e0 = 0.0
+            ie0 = 0.0  # a held rudder (MANUAL, disarmed): the integral stands still
             ra0 = rudder_cmd
             a = accel * math.sin(ra0 * _DEG)
             k1r = a - damp * r
@@ -491,7 +495,7 @@ class YawStepper:
             y_new = y + dt / 6.0 * (r + 2.0 * (r2 + r3) + r4)
             r_new = r + dt / 6.0 * (k1r + 2.0 * (k2r + k3r) + k4r)
             a_end = a
-        self._finish(y_new, r_new, r, k1r, r_new, a_end - damp * r_new, ra0, e0)
+        self._finish(y_new, r_new, r, k1r, r_new, a_end - damp * r_new, ra0, ie0)
 
     def _step_short(self, sp: float, rudder_cmd: float | None) -> None:
         """0 < tau < dt: lagged values before t_k from the history, inside the step from the stage state."""
@@ -512,7 +516,7 @@ class YawStepper:
         ks_y = [0.0, 0.0, 0.0, 0.0]
         ks_r = [0.0, 0.0, 0.0, 0.0]
         ys, rs = y, r
-        e0 = 0.0
+        ie0 = 0.0
         ra0 = 0.0
         a_last = 0.0
         for i in range(4):
@@ -533,7 +537,7 @@ class YawStepper:
                 err = sp - yl - gd * rl + iz
                 ra = self._law_fn(err, self._noise_at(t + cfrac[i] * dt))
                 if i == 0:
-                    e0 = err
+                    ie0 = sp - yl  # what the integral sums: the heading error the controller sees
             else:
                 ra = rudder_cmd
             if i == 0:
@@ -551,7 +555,7 @@ class YawStepper:
             fy_end, fr_end = r_new, a_last - damp * r_new
         else:
             fy_end, fr_end = ks_y[3], ks_r[3]
-        self._finish(y_new, r_new, ks_y[0], ks_r[0], fy_end, fr_end, ra0, e0)
+        self._finish(y_new, r_new, ks_y[0], ks_r[0], fy_end, fr_end, ra0, ie0)
 
     # ------------------------------------------------------------------ public stepping
     def step(self, setpoint_wfn_deg: float) -> None:
