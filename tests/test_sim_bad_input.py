@@ -255,3 +255,15 @@ def test_sim_output_file_that_is_a_directory_is_refused_before_simulating(tmp_pa
     proc = _sim(str(ROOT / "sim" / "fig6.toml"), "--out", "o", "--no-png", "--quiet", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "o" / "fig6.csv").is_file()
+
+
+def test_a_sweep_with_the_integral_term_is_one_line_naming_gi_and_its_line(tmp_path: Path) -> None:
+    """The batch runs no integral term: it raised a ParameterError traceback from batch.py, exit 1."""
+    text = ('[scenario]\nboat = "appendix52"\nsetpoint_wfn_deg = 90.0\nt_end_s = 5.0\n\n'
+            '[controller]\ngi = 0.1\n\n[sweep]\nfield = "controller.gd"\nvalues = [0.1, 0.3]\n')
+    (tmp_path / "gi.toml").write_text(text)
+    line = _one_error_line(_sim("gi.toml", "--out", "o", cwd=tmp_path))
+    assert "gi.toml:7: controller.gi:" in line and "[[curve]]" in line
+    assert not (tmp_path / "o").exists()
+    swept_gi = text.replace("gi = 0.1", "gd = 0.3").replace('"controller.gd"', '"controller.gi"')
+    assert "sweep.field" in _error(tmp_path, swept_gi)  # sweeping gi itself: refused the same way

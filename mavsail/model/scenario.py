@@ -341,6 +341,10 @@ def parse_scenario(
             raise _err(source, field, f"a batch needs latencies of 0 or >= dt_s = {dt_s}")
         if swept and 0.0 in latencies and any(tau > 0.0 for tau in latencies):
             raise _err(source, field, "a batch cannot mix latency 0 with nonzero latencies")
+        if base.controller.gi != 0.0 or sweep.field == "controller.gi":
+            field = "sweep.field" if sweep.field == "controller.gi" else "controller.gi"
+            raise _err(source, field, "the integral term runs one boat at a time: a sweep needs gi = 0 "
+                       "(compare gi values as [[curve]] tables instead)")
     n_steps = round(t_end_s / dt_s)
     n_samples = n_steps // max(1, round(record_dt_s / dt_s)) + 1
     n_columns = len(sweep.values) if sweep is not None else len(curves)
