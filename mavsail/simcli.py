@@ -231,6 +231,30 @@ def write_outputs(run: ScenarioRun | SweepRun, out_dir: str | Path, png: bool = 
     return written
 
 
+def diverged(run: ScenarioRun | SweepRun) -> list[str]:
+    """One line per curve (or the sweep's boats) whose heading left the finite numbers: the fixed step is
+    too coarse for that boat (a stiff rudder, a tiny inertia), and its CSV holds inf or nan from then on."""
+    dt = run.scenario.dt_s
+    hint = f"the step dt_s = {dt:g} s is too coarse for it; try a smaller dt_s"
+    if isinstance(run, SweepRun):
+        y = np.asarray(run.y1_wfn_deg)
+        bad = ~np.isfinite(y).all(axis=0)
+        if not bad.any():
+            return []
+        values = ", ".join(f"{v:g}" for v in np.asarray(run.values)[bad][:5])
+        more = "" if bad.sum() <= 5 else f" and {int(bad.sum()) - 5} more"
+        field = run.scenario.sweep.field
+        return [f"{int(bad.sum())} of {bad.size} boats diverged ({field} = {values}{more}): {hint}; "
+                "their settling time is nan"]
+    lines = []
+    for label, y in run.curves.items():
+        finite = np.isfinite(y)
+        if not finite.all():
+            t_bad = float(np.asarray(run.t_s)[np.argmin(finite)])
+            lines.append(f"curve {label} diverged (not finite from t = {t_bad:g} s): {hint}")
+    return lines
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register ``mavsail sim`` options."""
     parser.add_argument("file", metavar="FILE", help="scenario file (TOML), e.g. sim/fig6.toml")
@@ -255,7 +279,10 @@ def main(args: argparse.Namespace) -> int:
         return 2
     label = f"{scenario.name}: {'sweep' if scenario.sweep else 'curves'}"
     bar = ProgressBar(label, enabled=not args.quiet)
-    run = run_scenario(scenario, progress=bar)
+    with np.errstate(over="ignore", invalid="ignore"):  # a diverging boat is reported below, once
+        run = run_scenario(scenario, progress=bar)
+    for line in diverged(run):
+        print(f"mavsail sim: warning: {line}", file=sys.stderr)
     try:
         written = write_outputs(run, out, png=not args.no_png)
     except OSError as exc:  # e.g. the disk filled up: each file is written atomically, so whole or absent

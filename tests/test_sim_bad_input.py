@@ -267,3 +267,23 @@ def test_a_sweep_with_the_integral_term_is_one_line_naming_gi_and_its_line(tmp_p
     assert not (tmp_path / "o").exists()
     swept_gi = text.replace("gi = 0.1", "gd = 0.3").replace('"controller.gd"', '"controller.gi"')
     assert "sweep.field" in _error(tmp_path, swept_gi)  # sweeping gi itself: refused the same way
+
+
+def test_a_diverging_run_is_warned_about_and_never_reported_as_settled(tmp_path: Path) -> None:
+    """A tiny inertia at the default step blows the heading up to inf/nan: it used to pass silently, and a
+    sweep's nan boat got a finite settling time (nan was never 'outside the band')."""
+    head = '[scenario]\nboat = "table1"\nsetpoint_wfn_deg = 90.0\nt_end_s = 2.0\n'
+    (tmp_path / "stiff.toml").write_text(head + "\n[boat]\ninertia_kg_m2 = 0.01\n")
+    proc = _sim("stiff.toml", "--out", "o1", "--quiet", cwd=tmp_path)
+    assert proc.returncode == 0 and "RuntimeWarning" not in proc.stderr
+    assert "curve y1 diverged" in proc.stderr and "smaller dt_s" in proc.stderr
+    (tmp_path / "sweep.toml").write_text(
+        head + '\n[sweep]\nfield = "boat.inertia_kg_m2"\nvalues = [0.01, 50.0]\n')
+    proc = _sim("sweep.toml", "--out", "o2", "--quiet", cwd=tmp_path)
+    assert proc.returncode == 0 and "RuntimeWarning" not in proc.stderr
+    assert "1 of 2 boats diverged (boat.inertia_kg_m2 = 0.01)" in proc.stderr
+    rows = (tmp_path / "o2" / "sweep.csv").read_text().splitlines()
+    header = rows[0].split(",")
+    diverged = dict(zip(header, rows[1].split(","), strict=True))
+    calm = dict(zip(header, rows[2].split(","), strict=True))
+    assert diverged["settling_time_s"] == "nan" and calm["settling_time_s"] != "nan"

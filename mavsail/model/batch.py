@@ -849,7 +849,7 @@ def batch_step_metrics(
     direction = 1.0 if step >= 0.0 else -1.0
     err = result.y1_wfn_deg - setpoint_wfn_deg
     overshoot = np.maximum((err * direction).max(axis=0), 0.0)
-    outside = np.abs(err) > band_deg
+    outside = ~(np.abs(err) <= band_deg)  # a diverged boat (nan, inf) is outside, never "settled"
     n_rec = err.shape[0]
     # index of the last sample outside the band (-1 if never outside)
     last_out = n_rec - 1 - np.argmax(outside[::-1], axis=0)

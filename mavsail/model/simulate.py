@@ -141,7 +141,7 @@ def step_metrics(result: SimulationResult, band_deg: float | None = None) -> Ste
         d = np.diff(tail)
         turning = np.nonzero(d[:-1] * d[1:] < 0.0)[0] + 1
         count = int(np.count_nonzero(np.abs(tail[turning] - sp) > band_deg))
-    outside = np.nonzero(np.abs(y - sp) > band_deg)[0]
+    outside = np.nonzero(~(np.abs(y - sp) <= band_deg))[0]  # a diverged run (nan, inf) never settles
     if outside.size == 0:
         settling = float(t[0])
     elif outside[-1] == y.size - 1:
