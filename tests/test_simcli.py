@@ -88,3 +88,15 @@ def test_progress_bar_redraws_on_a_terminal_and_writes_tenths_into_a_log() -> No
     assert "\r" not in log.getvalue() and len(lines) == 11  # 0%, 10%, ..., 100%
     assert lines[-1].startswith("sweep [") and "100.0%" in lines[-1]
     assert tty.getvalue().count("\r") == 501 and tty.getvalue().endswith("\n")
+
+
+def test_a_single_long_curve_moves_the_progress_bar_as_it_runs(tmp_path: Path) -> None:
+    """The bar moved once per curve: one long curve showed nothing for its whole run, then 100%."""
+    path = tmp_path / "long.toml"
+    path.write_text('[scenario]\nboat = "appendix52"\nsetpoint_wfn_deg = 90.0\nt_end_s = 2.0\n'
+                    'dt_s = 0.0005\n')
+    calls: list[tuple[int, int]] = []
+    run_scenario(load_scenario(path), progress=lambda done, total: calls.append((done, total)))
+    fractions = [done / total for done, total in calls]
+    assert len(calls) > 50  # reported within the one curve
+    assert fractions == sorted(fractions) and fractions[-1] == 1.0 and fractions.count(1.0) == 1

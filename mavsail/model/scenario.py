@@ -479,13 +479,21 @@ def run_scenario(scenario: Scenario, progress: Any = None) -> ScenarioRun | Swee
         return SweepRun(scenario, values, metrics, result.t_s, result.y1_wfn_deg)
     curves: dict[str, np.ndarray] = {}
     t_s = np.empty(0)
+    n_curves = len(scenario.curves)
     for i, curve in enumerate(scenario.curves):
+        within = None
+        if progress is not None:  # the bar moves within each curve too: one long curve is a long run
+
+            def within(done: int, total: int, i: int = i) -> None:
+                progress(i * total + done, n_curves * total)
+
         res = simulate(
             curve.model, scenario.setpoint_wfn_deg, scenario.t_end_s, y1_0_wfn_deg=scenario.y1_0_wfn_deg,
             dt_s=scenario.dt_s, rng=np.random.default_rng(scenario.seed), record_every=scenario.record_every,
+            progress=within,
         )
         t_s = res.t_s
         curves[curve.label] = res.y1_wfn_deg
         if progress is not None:
-            progress(i + 1, len(scenario.curves))
+            progress(i + 1, n_curves)
     return ScenarioRun(scenario, t_s, curves)

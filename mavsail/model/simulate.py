@@ -7,6 +7,7 @@ number of overshoots, whether the heading settles at all).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,6 +43,7 @@ def simulate(
     dt_s: float = 0.001,
     rng: np.random.Generator | None = None,
     record_every: int = 1,
+    progress: Callable[[int, int], None] | None = None,
 ) -> SimulationResult:
     """Run the model from rest at ``y1_0_wfn_deg`` toward a fixed set point for ``t_end_s`` seconds.
 
@@ -61,6 +63,9 @@ def simulate(
         Noise source for Eq. (17); required for a reproducible run with noise.
     record_every : int
         Keep every n-th step.
+    progress : callable, optional
+        ``progress(done, total)`` about 200 times in a run, records done of ``total``; a long run shows
+        its progress this way.
 
     Returns
     -------
@@ -81,7 +86,10 @@ def simulate(
     rud = np.empty(n_rec)
     t[0], y[0], r[0] = stepper.t_s, stepper.y1_wfn_deg, stepper.rate_wfn_deg_s
     step = stepper.step
+    report_every = max(1, (n_rec - 1) // 200)
     for j in range(1, n_rec):
+        if progress is not None and j % report_every == 0 and j < n_rec - 1:  # the caller says "done"
+            progress(j, n_rec - 1)
         step(setpoint_wfn_deg)
         rud[j - 1] = stepper.rudder_left_deg
         for _ in range(record_every - 1):
