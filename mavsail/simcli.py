@@ -153,7 +153,7 @@ def plot_curves(
             ax.plot(t_s, y, linewidth=linewidth, label=(legends or {}).get(label, label))
         ax.legend(fontsize=15, loc="best")
         ax.set_xlabel("time in seconds", fontsize=19)
-        ax.set_ylabel("y_1", fontsize=19)
+        ax.set_ylabel("y_1, degrees west of north", fontsize=19)
         ax.tick_params(labelsize=13)
         ax.grid(True, alpha=0.3)
         if title:
@@ -163,6 +163,36 @@ def plot_curves(
         return _save_figure(fig, Path(path))
     finally:
         plt.close(fig)
+
+
+_UNITS = (("_kg_m3", "kg/m³"), ("_kg_m2", "kg m²"), ("_m_s", "m/s"), ("_m2", "m²"), ("_deg_s", "deg s"),
+          ("_deg", "degrees"), ("_m", "m"), ("_s", "s"))
+
+
+def _field_label(field: str) -> str:
+    """``controller.latency_s`` -> ``controller.latency_s, s``: the unit its name ends with, if any."""
+    for suffix, unit in _UNITS:
+        if field.endswith(suffix):
+            return f"{field}, {unit}"
+    return {"controller.gd": "controller.gd, s", "controller.gp": "controller.gp (rudder deg per deg)"}.get(
+        field, field)
+
+
+def _mark_critical_delay(axes, run: SweepRun) -> None:  # type: ignore[no-untyped-def]
+    """A latency sweep: draw the linearised loop's critical delay, where the boat stops settling at all (a
+    finite run stops settling a little before it, the oscillation growing too slowly to see)."""
+    from mavsail.model.critical import critical_latency_s
+
+    try:
+        tau_c = critical_latency_s(run.scenario.model)
+    except ValueError:
+        return
+    if not math.isfinite(tau_c):
+        return
+    for ax in axes:
+        ax.axvline(tau_c, color="gray", linestyle="--", linewidth=1.2)
+    axes[0].plot([], [], color="gray", linestyle="--", label=f"critical delay {tau_c:.4g} s (linearised)")
+    axes[0].legend(fontsize=12)
 
 
 def plot_sweep(path: str | Path, run: SweepRun, title: str = "") -> Path:
@@ -186,8 +216,11 @@ def plot_sweep(path: str | Path, run: SweepRun, title: str = "") -> Path:
         ax1.grid(True, alpha=0.3)
         ax2.plot(run.values, run.metrics.overshoot_deg, linewidth=2, color="tab:orange", label="overshoot")
         ax2.set_ylabel("overshoot, degrees", fontsize=14)
-        ax2.set_xlabel(name, fontsize=14)
+        ax2.set_xlabel(_field_label(name), fontsize=14)
+        if name == "controller.latency_s":
+            _mark_critical_delay((ax1, ax2), run)
         ax2.set_yscale("symlog", linthresh=1.0)
+        ax2.set_ylim(bottom=0.0)  # an overshoot is never negative
         ax2.grid(True, alpha=0.3)
         if title:
             ax1.set_title(title, fontsize=14)

@@ -100,3 +100,13 @@ def test_a_single_long_curve_moves_the_progress_bar_as_it_runs(tmp_path: Path) -
     fractions = [done / total for done, total in calls]
     assert len(calls) > 50  # reported within the one curve
     assert fractions == sorted(fractions) and fractions[-1] == 1.0 and fractions.count(1.0) == 1
+
+
+def test_sweep_axes_carry_the_fields_unit() -> None:
+    from mavsail.simcli import _field_label
+
+    assert _field_label("controller.latency_s") == "controller.latency_s, s"
+    assert _field_label("boat.inertia_kg_m2") == "boat.inertia_kg_m2, kg m²"
+    assert _field_label("env.wind_speed_m_s") == "env.wind_speed_m_s, m/s"
+    assert _field_label("boat.water_density_kg_m3") == "boat.water_density_kg_m3, kg/m³"
+    assert _field_label("controller.gd") == "controller.gd, s"
