@@ -11,16 +11,13 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from mavsail.vehicle import Vehicle, VehicleConfig
-from mavsail.vehicle.harness import LockstepGcs
+from mavsail.vehicle.harness import LockstepGcs, lockstep
 
 HB = M.MAVLINK_MSG_ID_HEARTBEAT
 
 
 def make() -> tuple[Vehicle, LockstepGcs]:
-    vehicle = Vehicle(VehicleConfig(seed=8), 0.0)
-    gcs = LockstepGcs(vehicle, 0.0)
-    gcs.run_until(0.0)
-    return vehicle, gcs
+    return lockstep(VehicleConfig(seed=8), 0.0)
 
 
 def interval(gcs: LockstepGcs, msg_id: int, interval_us: float) -> int:

@@ -9,17 +9,14 @@ import math
 
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from mavsail.vehicle import Vehicle, VehicleConfig
-from mavsail.vehicle.harness import LockstepGcs
+from mavsail.vehicle import VehicleConfig
+from mavsail.vehicle.harness import lockstep
 
 WP = M.MAV_CMD_NAV_WAYPOINT
 
 
 def make():
-    vehicle = Vehicle(VehicleConfig(seed=3), 0.0)
-    gcs = LockstepGcs(vehicle, 0.0)
-    gcs.run_until(0.0)
-    return vehicle, gcs
+    return lockstep(VehicleConfig(seed=3), 0.0)
 
 
 def upload(gcs, items):

@@ -10,17 +10,14 @@ from pymavlink.dialects.v20 import ardupilotmega as M
 
 from mavsail.vehicle import Vehicle, VehicleConfig
 from mavsail.vehicle import params as params_mod
-from mavsail.vehicle.harness import LockstepGcs
+from mavsail.vehicle.harness import LockstepGcs, lockstep
 from mavsail.vehicle.vehicle import PARAM_BURST, PARAM_BURST_PERIOD_S
 
 N_PARAMS = len(params_mod.PARAMS)
 
 
 def make() -> tuple[Vehicle, LockstepGcs]:
-    vehicle = Vehicle(VehicleConfig(seed=7), 0.0)
-    gcs = LockstepGcs(vehicle, 0.0)
-    gcs.run_until(0.0)
-    return vehicle, gcs
+    return lockstep(VehicleConfig(seed=7), 0.0)
 
 
 def param_values(msgs):

@@ -46,15 +46,14 @@ import math
 import time
 from collections import Counter
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import pytest
-from pymavlink import mavutil, mavwp
+from pymavlink import mavutil
+from test_mission_udp import load_items
 
 pytestmark = pytest.mark.udp
 
 M = mavutil.mavlink
-MISSIONS = Path(__file__).resolve().parent.parent / "sim" / "missions"
 HOME = (50.78, -1.27)
 
 # QGC's timeouts (see the module docstring for where each is read from)
@@ -236,31 +235,6 @@ class QgcStation:
         return ack, msg
 
 
-def _load(name: str, mission_type: int) -> list:
-    loader = mavwp.MAVWPLoader()
-    loader.load(str(MISSIONS / name))
-    return [
-        M.MAVLink_mission_item_int_message(
-            1,
-            1,
-            i,
-            w.frame,
-            w.command,
-            0,
-            w.autocontinue,
-            w.param1,
-            w.param2,
-            w.param3,
-            w.param4,
-            round(w.x * 1e7),
-            round(w.y * 1e7),
-            w.z,
-            mission_type,
-        )
-        for i, w in ((i, loader.wp(i)) for i in range(loader.count()))
-    ]
-
-
 def _planner_upload(conn, items: list, mission_type: int) -> None:
     """Upload like a planning tool on its own link (any request kind); fail unless the boat accepts."""
     conn.mav.mission_count_send(1, 1, len(items), mission_type)
@@ -324,9 +298,9 @@ def test_qgc_connect_sequence_completes_without_retries(gcs, mavsail_run):
     try:
         boat = mavsail_run("--out", gcs.out_url, "--out", planner_url, "--home", f"{HOME[0]},{HOME[1]},0,90")
         uploads = {
-            0: _load("square.waypoints", 0),
-            1: _load("square-fence.waypoints", 1),
-            2: _load("rally.waypoints", 2),
+            0: load_items("square.waypoints", 0),
+            1: load_items("square-fence.waypoints", 1),
+            2: load_items("rally.waypoints", 2),
         }
         assert planner.wait_heartbeat(timeout=10) is not None, "no HEARTBEAT on the planner's link"
         for mission_type, items in uploads.items():

@@ -12,14 +12,11 @@ from pymavlink.dialects.v20 import ardupilotmega as M
 
 from mavsail.vehicle import Vehicle, VehicleConfig
 from mavsail.vehicle import params as params_mod
-from mavsail.vehicle.harness import LockstepGcs
+from mavsail.vehicle.harness import LockstepGcs, lockstep
 
 
 def make() -> tuple[Vehicle, LockstepGcs]:
-    vehicle = Vehicle(VehicleConfig(seed=5), 0.0)
-    gcs = LockstepGcs(vehicle, 0.0)
-    gcs.run_until(0.0)
-    return vehicle, gcs
+    return lockstep(VehicleConfig(seed=5), 0.0)
 
 
 def texts(out):

@@ -12,7 +12,7 @@ from __future__ import annotations
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from mavsail.vehicle import Vehicle, VehicleConfig
-from mavsail.vehicle.harness import LockstepGcs
+from mavsail.vehicle.harness import LockstepGcs, lockstep
 
 FENCE = M.MAV_SYS_STATUS_GEOFENCE
 #: an inclusion square 60 m around home; the boat starts heading north at 5 m/s and leaves it in ~12 s
@@ -20,10 +20,7 @@ SQUARE_NE = [(60.0, -60.0), (60.0, 60.0), (-60.0, 60.0), (-60.0, -60.0)]
 
 
 def make() -> tuple[Vehicle, LockstepGcs]:
-    vehicle = Vehicle(VehicleConfig(seed=3), 0.0)
-    gcs = LockstepGcs(vehicle, 0.0)
-    gcs.run_until(0.0)
-    return vehicle, gcs
+    return lockstep(VehicleConfig(seed=3), 0.0)
 
 
 def upload_fence(gcs: LockstepGcs) -> None:

@@ -7,16 +7,13 @@ import math
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from mavsail.vehicle import Vehicle, VehicleConfig
-from mavsail.vehicle.harness import LockstepGcs
+from mavsail.vehicle.harness import LockstepGcs, lockstep
 
 SQUARE_NE = [(100.0, 0.0), (100.0, 100.0), (0.0, 100.0), (0.0, 0.0)]
 
 
 def make(**cfg):
-    vehicle = Vehicle(VehicleConfig(seed=2, **cfg), 0.0)
-    gcs = LockstepGcs(vehicle, 0.0)
-    gcs.run_until(0.0)
-    return vehicle, gcs
+    return lockstep(VehicleConfig(seed=2, **cfg), 0.0)
 
 
 def result(msgs, command):

@@ -13,17 +13,14 @@ import math
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from mavsail.vehicle import Vehicle, VehicleConfig
-from mavsail.vehicle.harness import LockstepGcs
+from mavsail.vehicle import VehicleConfig
+from mavsail.vehicle.harness import lockstep
 
 AUTO, LOITER, RTL, HOLD = 10, 5, 11, 4
 
 
 def make(heading_cw_deg: float = 0.0):
-    vehicle = Vehicle(VehicleConfig(seed=2, home_heading_cw_deg=heading_cw_deg), 0.0)
-    gcs = LockstepGcs(vehicle, 0.0)
-    gcs.run_until(0.0)
-    return vehicle, gcs
+    return lockstep(VehicleConfig(seed=2, home_heading_cw_deg=heading_cw_deg), 0.0)
 
 
 def upload(gcs, items):

@@ -9,17 +9,14 @@ from pymavlink.dialects.v20 import ardupilotmega as M
 
 from mavsail.model import final_model
 from mavsail.vehicle import PARAMS, Vehicle, VehicleConfig, markdown_table
-from mavsail.vehicle.harness import LockstepGcs
+from mavsail.vehicle.harness import lockstep
 from mavsail.vehicle.params import PARAM_SPECS
 
 T0 = 50.0
 
 
 def make(**cfg):
-    vehicle = Vehicle(VehicleConfig(**cfg), T0)
-    gcs = LockstepGcs(vehicle, T0)
-    gcs.run_until(T0)
-    return vehicle, gcs
+    return lockstep(VehicleConfig(**cfg), T0)
 
 
 def param_values(msgs):

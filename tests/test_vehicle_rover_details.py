@@ -8,15 +8,12 @@ import math
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from mavsail.vehicle import Vehicle, VehicleConfig
-from mavsail.vehicle.harness import LockstepGcs
+from mavsail.vehicle import VehicleConfig
+from mavsail.vehicle.harness import lockstep
 
 
 def make(**cfg):
-    vehicle = Vehicle(VehicleConfig(seed=1, **cfg), 0.0)
-    gcs = LockstepGcs(vehicle, 0.0)
-    gcs.run_until(0.0)
-    return vehicle, gcs
+    return lockstep(VehicleConfig(seed=1, **cfg), 0.0)
 
 
 def ack(out, command):

@@ -9,17 +9,14 @@ from pymavlink.dialects.v20 import ardupilotmega as M
 
 from mavsail.angles import wrap_180
 from mavsail.geo import bearing_cw_deg
-from mavsail.vehicle import Vehicle, VehicleConfig
-from mavsail.vehicle.harness import LockstepGcs
+from mavsail.vehicle import VehicleConfig
+from mavsail.vehicle.harness import lockstep
 
 T0 = 0.0
 
 
 def make(**cfg):
-    vehicle = Vehicle(VehicleConfig(**cfg), T0)
-    gcs = LockstepGcs(vehicle, T0)
-    gcs.run_until(T0)
-    return vehicle, gcs
+    return lockstep(VehicleConfig(**cfg), T0)
 
 
 def count(msgs, msg_type):

@@ -13,7 +13,17 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from mavsail.vehicle.config import VehicleConfig
 from mavsail.vehicle.vehicle import Outgoing, Vehicle
+
+
+def lockstep(config: VehicleConfig | None = None, now_s: float = 0.0) -> tuple[Vehicle, LockstepGcs]:
+    """A vehicle booted at ``now_s`` and a :class:`LockstepGcs` on link 0, brought to ``now_s`` (the boot's
+    first messages are in its ``received``): the usual start of an in-process test or script."""
+    vehicle = Vehicle(config if config is not None else VehicleConfig(), now_s)
+    gcs = LockstepGcs(vehicle, now_s)
+    gcs.run_until(now_s)
+    return vehicle, gcs
 
 
 class LockstepGcs:

@@ -584,7 +584,6 @@ class Vehicle:
         item costs its own list only. What was not restored is said in ``mission_restore_problems``, the
         log and a STATUSTEXT, so that the shell keeps the user's file before it saves over it.
         """
-        self.mission_restore_problems = []
         if saved is not None:
             problems: list[str] = []
             try:
