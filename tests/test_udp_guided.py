@@ -71,8 +71,12 @@ def test_guided_heading_command_turns_the_boat_and_it_sails_that_way(gcs, mavsai
     assert moved_m > 1.0
     assert angle_error_deg(geo.bearing_cw_deg(end[0] - start[0], end[1] - start[1]), target_deg) < 5.0
     assert moved_m / sim_dt_s == pytest.approx(hud.groundspeed, rel=0.15)
+    # the velocity is the boat's own heading at that instant, to the rounding of cm/s; that instant's heading
+    # wanders a few degrees about the target with the paper's controller noise (Ac = 5, a clean-clone CI saw
+    # 6.3), which the 5 s displacement above averages out
     vel_bearing = geo.bearing_cw_deg(gpi2.vx, gpi2.vy)
-    assert angle_error_deg(vel_bearing, target_deg) < 5.0
+    assert angle_error_deg(vel_bearing, gpi2.hdg / 100.0) < 0.5
+    assert angle_error_deg(gpi2.hdg / 100.0, target_deg) < 15.0
     assert boat.stop() == 0
 
 
