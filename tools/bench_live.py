@@ -283,7 +283,7 @@ def main(argv: list[str] | None = None) -> int:
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from bench_sailing import ROOT, bench_step, load_boat_text  # the same measurement, not a copy
 
-    preset_path = ROOT / "sim" / "boats" / "albin-vega.toml"
+    preset_path = ROOT / "mavsail" / "boats" / "albin-vega.toml"
     step = bench_step(load_boat_text(preset_path.read_text(encoding="utf-8"), str(preset_path)), 20_000, 5)
     print(f"  model step: sailing {step['sailing_step_us']:.1f} us, paper {step['paper_step_us']:.1f} us "
           f"({step['ratio']:.1f}x; 200 Hz of sailing steps = {step['sailing_core_percent_at_200hz']:.2f}% "

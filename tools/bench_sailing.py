@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Benchmark the sailing boat: the polar sailed to steady state, VMGs, manoeuvres, and the step's cost.
 
-``python tools/bench_sailing.py [--boat sim/boats/albin-vega.toml]`` prints, from one run:
+``python tools/bench_sailing.py [--boat mavsail/boats/albin-vega.toml]`` prints, from one run:
 
 1. every grid point of the preset's polar (each TWS x TWA) sailed from rest to steady state, sail
    trimmed at the ideal angle of attack and heading held: the ratio of the speed reached to the polar's;
@@ -211,7 +211,8 @@ def _print(polar: dict, vmg: list, man: dict, tacks: list, step: dict, preset: B
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--boat", default=str(ROOT / "sim" / "boats" / "albin-vega.toml"), help="preset file")
+    parser.add_argument("--boat", default=str(ROOT / "mavsail" / "boats" / "albin-vega.toml"),
+                        help="preset file")
     parser.add_argument("--quick", action="store_true", help="short runs (a smoke test)")
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     args = parser.parse_args(argv)

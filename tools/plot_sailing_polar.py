@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Plot a sailing preset's polar: the smooth curves, the certificate's points, and the speeds sailed.
 
-``python tools/plot_sailing_polar.py [--boat sim/boats/albin-vega.toml] [-o docs/sailing_polar.png]``
+``python tools/plot_sailing_polar.py [--boat mavsail/boats/albin-vega.toml] [-o docs/sailing_polar.png]``
 
 On matplotlib polar axes (TWA clockwise from the top, boat speed in knots as the radius): for each
 TWS the interpolated polar from 0 to 180 degrees, the certificate's grid points, its beat and run
@@ -59,7 +59,8 @@ def plot(preset: BoatPreset, sailed: bool) -> bytes:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--boat", default=str(ROOT / "sim" / "boats" / "albin-vega.toml"), help="preset file")
+    parser.add_argument("--boat", default=str(ROOT / "mavsail" / "boats" / "albin-vega.toml"),
+                        help="preset file")
     parser.add_argument("-o", "--output", default="sailing_polar.png", help="PNG to write")
     parser.add_argument("--sailed", action="store_true", help="also sail every grid point, plot the speeds")
     args = parser.parse_args(argv)

@@ -1,6 +1,6 @@
 """Sailing presets: the hull numbers and the polar of a real boat, parsed from a TOML text.
 
-A preset file (``sim/boats/NAME.toml``) holds ``name``, ``description``, a ``[polar]`` table (see
+A preset file (``mavsail/boats/NAME.toml``) holds ``name``, ``description``, a ``[polar]`` table (see
 :class:`mavsail.model.polar.Polar`), a ``[hull]`` table whose keys are the fields of :class:`Hull` and an
 optional ``[params]`` table: the boat's own defaults for the vehicle's parameters (``SAIL_XTRACK_MAX = 60``),
 as ArduPilot's SITL gives each frame a default parameter file. Here they are only read as names and finite

@@ -1,12 +1,12 @@
 """Sailing scenarios: a sailing preset, its wind and current, a route and parameters, parsed from TOML text.
 
-A scenario whose ``scenario.boat`` names a sailing preset (``sim/boats/NAME.toml``) rather than one of the
+A scenario whose ``scenario.boat`` names a sailing preset (``mavsail/boats/NAME.toml``) rather than one of the
 paper's boats is a sailing scenario::
 
     [scenario]
     name = "upwind"                   # file stem of the outputs
     title = "600 m dead upwind in 12 kn"
-    boat = "albin-vega"               # sim/boats/albin-vega.toml
+    boat = "albin-vega"               # mavsail/boats/albin-vega.toml
     heading_cw_deg = 55               # start heading (the boat starts at rest at home)
     seed = 1
     t_end_s = 900                     # sail until the route is done or this time

@@ -135,7 +135,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the boat and controller of a scenario file (sim/*.toml); :CURVE picks one "
                              "curve of a figure by its label, e.g. sim/fig6.toml:PD")
     parser.add_argument("--boat", default=None, metavar="NAME",
-                        help="a sailing boat: the preset sim/boats/NAME.toml (default: the paper's boat)")
+                        help="a sailing boat: the preset mavsail/boats/NAME.toml (default: the paper's boat)")
     parser.add_argument("--params", type=Path, default=None, metavar="FILE",
                         help="load parameters from FILE (NAME VALUE lines), save them there on every change")
     parser.add_argument("--tlog", type=Path, default=None, metavar="FILE",

@@ -1,6 +1,6 @@
 """Sailing presets and sailing scenarios from files: ``--boat NAME`` and a scenario whose boat sails.
 
-The presets are ``sim/boats/NAME.toml`` (the model parses the text, :func:`mavsail.model.boats.
+The presets are ``mavsail/boats/NAME.toml`` (the model parses the text, :func:`mavsail.model.boats.
 load_boat_text`); a sailing scenario (:mod:`mavsail.model.sail_scenario`) names one in ``scenario.boat``.
 """
 
@@ -13,7 +13,7 @@ from mavsail.model.boats import BoatFileError, BoatPreset, load_boat_text
 from mavsail.model.sail_scenario import SailingScenario, SailScenarioError, parse_sailing_scenario
 
 #: the folder of the sailing presets
-BOATS_DIR = Path(__file__).resolve().parents[2] / "sim" / "boats"
+BOATS_DIR = Path(__file__).resolve().parents[1] / "boats"
 
 
 class SailboatFileError(ValueError):

@@ -9,7 +9,7 @@ import pytest
 from mavsail.model.boats import BoatFileError, load_boat_text
 
 ROOT = Path(__file__).resolve().parents[2]
-TEXT = (ROOT / "sim" / "boats" / "albin-vega.toml").read_text(encoding="utf-8")
+TEXT = (ROOT / "mavsail" / "boats" / "albin-vega.toml").read_text(encoding="utf-8")
 
 
 def with_params(lines: str) -> str:

@@ -20,9 +20,8 @@ from mavsail.model.params import ParameterError
 from mavsail.model.sailing import KN_M_S, SailingBoatModel, apparent_wind, ideal_sheet_deg
 from mavsail.model.wind import Current, Wind, WindField
 
-VEGA = load_boat_text(
-    (Path(__file__).resolve().parents[2] / "sim" / "boats" / "albin-vega.toml").read_text(), "albin-vega.toml"
-)
+VEGA_PATH = Path(__file__).resolve().parents[2] / "mavsail" / "boats" / "albin-vega.toml"
+VEGA = load_boat_text(VEGA_PATH.read_text(), "albin-vega.toml")
 HULL = VEGA.hull
 
 

@@ -10,7 +10,7 @@ import pytest
 from mavsail.model.boats import BoatFileError, load_boat_text
 from mavsail.model.polar import IRONS_SPAN_DEG, Polar, PolarError
 
-VEGA_TEXT = (Path(__file__).resolve().parents[2] / "sim" / "boats" / "albin-vega.toml").read_text()
+VEGA_TEXT = (Path(__file__).resolve().parents[2] / "mavsail" / "boats" / "albin-vega.toml").read_text()
 VEGA = load_boat_text(VEGA_TEXT, "albin-vega.toml")
 POLAR = VEGA.polar
 

@@ -19,7 +19,7 @@ from mavsail.model.sailing import SailingBoatModel
 from mavsail.model.wind import Current, Wind, WindField
 
 ROOT = Path(__file__).resolve().parents[2]
-PRESET = load_boat_text((ROOT / "sim" / "boats" / "albin-vega.toml").read_text(encoding="utf-8"),
+PRESET = load_boat_text((ROOT / "mavsail" / "boats" / "albin-vega.toml").read_text(encoding="utf-8"),
                         "albin-vega.toml")
 DT_S = 0.005
 
@@ -86,13 +86,14 @@ def test_a_chunk_checks_its_commands_once_and_refuses_bad_ones():
 
 
 def test_the_polar_answers_the_same_whatever_it_was_asked_before():
-    fresh = load_boat_text((ROOT / "sim" / "boats" / "albin-vega.toml").read_text(encoding="utf-8"), "x")
+    fresh = load_boat_text((ROOT / "mavsail" / "boats" / "albin-vega.toml").read_text(encoding="utf-8"), "x")
     rng = np.random.default_rng(2)
     for twa, tws in zip(rng.uniform(-180, 180, 500), rng.choice([0.0, 3.0, 6.0, 11.9995, 12.0, 25.0], 500),
                         strict=True):
         asked = PRESET.polar.speed_kn(float(twa), float(tws))
         PRESET.polar.speed_kn(float(twa) + 7.0, float(tws) + 1.0)  # another TWS in between
         assert asked == PRESET.polar.speed_kn(float(twa), float(tws))
-        new = load_boat_text((ROOT / "sim" / "boats" / "albin-vega.toml").read_text(encoding="utf-8"), "y")
+        text = (ROOT / "mavsail" / "boats" / "albin-vega.toml").read_text(encoding="utf-8")
+        new = load_boat_text(text, "y")
         assert asked == new.polar.speed_kn(float(twa), float(tws))
         assert asked == fresh.polar.speed_kn(float(twa), float(tws))

@@ -3,8 +3,8 @@
 Each run boots the Albin Vega preset on a close reach (55 degrees off the wind), lets it build speed for
 60 s in MANUAL (rudder at trim, sail trimmed), then sails a 600 m leg from where it is in AUTO. The VMG is
 the leg's length over the time from AUTO to MISSION_ITEM_REACHED. The runs use the preset's own parameter
-defaults (its SAIL_XTRACK_MAX of 60 m, sim/boats/albin-vega.toml says why); ArduPilot's 10 m is sailed too,
-set as a user would, for the track and the arrival.
+defaults (its SAIL_XTRACK_MAX of 60 m, mavsail/boats/albin-vega.toml says why); ArduPilot's 10 m is sailed
+too, set as a user would, for the track and the arrival.
 
 "Never inside SAIL_NO_GO_ANGLE except while tacking", sampled every 0.1 s (docs/sailing.md, *Acceptance
 tests*, defines it in the same words):
@@ -35,7 +35,7 @@ from mavsail.vehicle.config import SailConfig
 from mavsail.vehicle.harness import lockstep
 
 ROOT = Path(__file__).resolve().parents[2]
-PRESET = load_boat_text((ROOT / "sim" / "boats" / "albin-vega.toml").read_text(encoding="utf-8"),
+PRESET = load_boat_text((ROOT / "mavsail" / "boats" / "albin-vega.toml").read_text(encoding="utf-8"),
                         "albin-vega.toml")
 TWS_M_S = 12.0 * KN_M_S
 LEG_M = 600.0

@@ -21,7 +21,7 @@ from mavsail.vehicle.config import SAILING_PHYSICS_DT_S, SailConfig
 from mavsail.vehicle.harness import lockstep
 
 ROOT = Path(__file__).resolve().parents[2]
-PRESET = load_boat_text((ROOT / "sim" / "boats" / "albin-vega.toml").read_text(encoding="utf-8"),
+PRESET = load_boat_text((ROOT / "mavsail" / "boats" / "albin-vega.toml").read_text(encoding="utf-8"),
                         "albin-vega.toml")
 GUIDED = 15
 

@@ -18,7 +18,7 @@ from mavsail.vehicle.harness import lockstep
 from mavsail.vehicle.sail_params import SAILING_TABLE
 
 ROOT = Path(__file__).resolve().parents[2]
-PRESET = load_boat_text((ROOT / "sim" / "boats" / "albin-vega.toml").read_text(encoding="utf-8"), "vega")
+PRESET = load_boat_text((ROOT / "mavsail" / "boats" / "albin-vega.toml").read_text(encoding="utf-8"), "vega")
 
 
 def sailing(heading_cw_deg: float = 60.0, **boot: float):
