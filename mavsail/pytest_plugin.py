@@ -11,8 +11,8 @@ Installed with mavsail, so a user's test suite has them without a conftest:
 
 Command-line options set the defaults: ``--mavsail-speedup``, ``--mavsail-seed``, ``--mavsail-tlog-dir``
 (a tlog per boat, named after the test), ``--mavsail-link-faults QUERY`` (the query of every boat's
-``--out`` URL) and ``--mavsail-fault NAME`` (a protocol fault for every boat and lockstep pair). Nothing heavy
-is imported until a fixture is used.
+``--out`` URL), ``--mavsail-boat NAME`` (a sailing preset) and ``--mavsail-fault NAME`` (a protocol fault for
+every boat and lockstep pair). Nothing heavy is imported until a fixture is used.
 """
 
 from __future__ import annotations
@@ -35,6 +35,9 @@ def pytest_addoption(parser: pytest.Parser) -> None:
                     help="write a telemetry log of each fixture boat to DIR, named after its test")
     group.addoption("--mavsail-link-faults", default=None, metavar="QUERY",
                     help="link faults for every fixture boat, as the query of its --out URL (e.g. loss=20)")
+    group.addoption("--mavsail-boat", default=None, metavar="NAME",
+                    help="sail the preset NAME (as mavsail run --boat NAME) in every fixture boat and "
+                         "lockstep pair (default: the paper's boat)")
     group.addoption("--mavsail-fault", action="append", default=[], metavar="NAME",
                     help="a protocol fault for every fixture boat and lockstep pair (docs/faults.md); "
                          "repeatable")
@@ -54,7 +57,8 @@ def _tlog_path(request: pytest.FixtureRequest, index: int, kind: str) -> Path | 
 
 def _defaults(request: pytest.FixtureRequest) -> dict[str, Any]:
     config = request.config
-    return {"seed": config.getoption("--mavsail-seed"), "faults": list(config.getoption("--mavsail-fault"))}
+    return {"seed": config.getoption("--mavsail-seed"), "faults": list(config.getoption("--mavsail-fault")),
+            "boat": config.getoption("--mavsail-boat")}
 
 
 @pytest.fixture

@@ -10,8 +10,9 @@ Two ways in, documented in ``docs/testing.md``:
   only by the caller: an hour of sailing takes seconds, and the same seed and inputs write the same
   telemetry log byte for byte.
 
-Both take the same start: ``seed``, ``home``, ``params`` (name to value) and ``mission`` (a QGC WPL 110 file
-or items). A mission is uploaded to a scratch vehicle over the real mission protocol first, so an item the
+Both take the same start: ``seed``, ``home``, ``params`` (name to value), ``mission`` (a QGC WPL 110 file
+or items) and ``boat`` (a sailing preset's name, as ``mavsail run --boat NAME``; None, the default, is the
+paper's boat). A mission is uploaded to a scratch vehicle over the real mission protocol first, so an item the
 boat refuses is an error here, before anything starts. ``faults`` names entries of the protocol-failure
 catalogue (``docs/faults.md``; ``mavsail run --fault NAME``), checked before anything starts (a
 :class:`~mavsail.vehicle.faults.FaultError`, a ValueError, names a bad one).
@@ -152,10 +153,24 @@ def _upload(send: Callable[[Any], list[Any]], sysid: int, items: list[Any]) -> N
         raise ValueError(f"mission of {len(items)} items not accepted by the boat")
 
 
-def _config(seed: int, home: Home, params: Mapping[str, float] | None, **extra: Any) -> VehicleConfig:
+def _sail(boat: str | None) -> Any:
+    """The sailing boat ``boat`` names (a preset of ``mavsail run --boat``), or None for the paper's boat; a
+    ValueError names an unknown preset and lists the known ones."""
+    if boat is None:
+        return None
+    from mavsail.shell import sailboats
+    from mavsail.vehicle.config import SailConfig
+
+    if not isinstance(boat, str):
+        raise ValueError(f"boat must be a sailing preset's name, got {boat!r}")
+    return SailConfig(sailboats.load_preset(boat))
+
+
+def _config(seed: int, home: Home, params: Mapping[str, float] | None, boat: str | None = None,
+            **extra: Any) -> VehicleConfig:
     config = VehicleConfig(seed=seed, home_lat_deg=home.lat_deg, home_lon_deg=home.lon_deg,
                            home_alt_m=home.alt_m, home_heading_cw_deg=home.heading_cw_deg % 360.0,
-                           initial_params=dict(params or {}), **extra)
+                           initial_params=dict(params or {}), sail=_sail(boat), **extra)
     return config
 
 
@@ -210,12 +225,12 @@ class Lockstep:
     def __init__(self, config: VehicleConfig | None = None, *, seed: int = 0, home: HomeLike | None = None,
                  params: Mapping[str, float] | None = None, mission: MissionLike | None = None,
                  tlog: str | os.PathLike[str] | None = None, epoch_unix_s: float = LOCKSTEP_EPOCH_UNIX_S,
-                 faults: Iterable[str] = ()) -> None:
+                 faults: Iterable[str] = (), boat: str | None = None) -> None:
         chosen = _faults(faults)
         if config is None:
-            config = _config(seed, _home(home), params, unix_time_at_boot_s=epoch_unix_s)
-        elif home is not None or params is not None:
-            raise ValueError("give either config or home/params, not both")
+            config = _config(seed, _home(home), params, boat, unix_time_at_boot_s=epoch_unix_s)
+        elif home is not None or params is not None or boat is not None:
+            raise ValueError("give either config or home/params/boat, not both")
         if mission is not None:
             config = dataclasses.replace(config, initial_mission=mission_state(config, mission))
         if chosen:  # after the mission's upload, which the faults would otherwise act on
@@ -365,7 +380,7 @@ class UdpBoat:
                  tlog: str | os.PathLike[str] | None = None, port: int | None = None,
                  link_faults: Mapping[str, Any] | str | None = None, faults: Iterable[str] = (),
                  extra_args: Sequence[str] = (), workdir: str | os.PathLike[str] | None = None,
-                 start_timeout_s: float = 30.0) -> None:
+                 start_timeout_s: float = 30.0, boat: str | None = None) -> None:
         self.speedup = float(speedup)
         self.seed = int(seed)
         self.home = _home(home)
@@ -381,7 +396,8 @@ class UdpBoat:
         self._extra = list(extra_args)
         self._mission_state: dict[str, Any] | None = None
         self._start_timeout_s = start_timeout_s
-        config = _config(self.seed, self.home, self.params)
+        self.boat = boat
+        config = _config(self.seed, self.home, self.params, boat)
         from mavsail.vehicle.vehicle import Vehicle
 
         _check_params(Vehicle(config, 0.0))
@@ -436,6 +452,8 @@ class UdpBoat:
             argv += ["--params", str(params_path)]
         if self.tlog is not None:
             argv += ["--tlog", str(self.tlog)]
+        if self.boat is not None:
+            argv += ["--boat", self.boat]
         for fault in self.faults:
             argv += ["--fault", fault]
         return argv + self._extra
