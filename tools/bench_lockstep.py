@@ -8,7 +8,10 @@ to the 5 s target (below 1 meets it), and the time per message of pymavlink's pa
 of the lockstep's whole-packet decoder, measured in the same run: on a shared, loaded machine the CPU figure
 and those floors tell a slow machine from a slow run::
 
-    python tools/bench_lockstep.py [--sim-s 3600] [--tlog FILE] [--repeats 1]
+    python tools/bench_lockstep.py [--sim-s 3600] [--tlog FILE] [--repeats 1] [--boat albin-vega]
+
+``--boat NAME`` runs the sailing preset instead of the paper's boat (its physics steps at 20 ms, not 5 ms,
+and it streams WIND too).
 
 Profile it with ``python -m cProfile -s cumtime tools/bench_lockstep.py``.
 """
@@ -29,14 +32,14 @@ TARGET_WALL_S = 5.0
 ROVER_GUIDED = 15
 
 
-def run_once(sim_s: float, tlog: Path | None) -> tuple[float, float, int]:
+def run_once(sim_s: float, tlog: Path | None, boat: str | None = None) -> tuple[float, float, int]:
     """Wall and CPU seconds for ``sim_s`` of sailing, and the number of messages the ground station received
     (CPU time tells a run slowed by other jobs on a shared machine from a slow run)."""
     if tlog is not None and tlog.exists():
         tlog.unlink()
     start = time.perf_counter()
     start_cpu = time.process_time()
-    with Lockstep(seed=0, tlog=tlog) as lock:
+    with Lockstep(seed=0, tlog=tlog, boat=boat) as lock:
         lock.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, ROVER_GUIDED)
         lock.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
         lock.command(mavlink.MAV_CMD_CONDITION_YAW, 135, 0, 0, 0)
@@ -70,10 +73,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sim-s", type=float, default=3600.0, help="simulated seconds (default 3600)")
     parser.add_argument("--tlog", type=Path, default=None, help="also write a tlog of both directions")
     parser.add_argument("--repeats", type=int, default=1, help="runs; the fastest is reported")
+    parser.add_argument("--boat", default=None, metavar="NAME",
+                        help="a sailing preset (as mavsail run --boat) instead of the paper's boat")
     args = parser.parse_args(argv)
-    best_s, cpu_s, count = min(run_once(args.sim_s, args.tlog) for _ in range(args.repeats))
+    best_s, cpu_s, count = min(run_once(args.sim_s, args.tlog, args.boat) for _ in range(args.repeats))
     per_hour = 3600.0 / args.sim_s
-    print(f"lockstep: {args.sim_s:g} s simulated in {best_s:.2f} s wall, {cpu_s:.2f} s CPU "
+    print(f"lockstep, {args.boat or 'the paper boat'}: {args.sim_s:g} s simulated in {best_s:.2f} s wall, "
+          f"{cpu_s:.2f} s CPU "
           f"({args.sim_s / best_s:.0f}x real time), "
           f"{count} messages received{' and logged' if args.tlog else ''}")
     for label, seconds in (("wall", best_s), ("CPU", cpu_s)):
