@@ -66,6 +66,8 @@ _KEYS: dict[str, tuple[str, float, float]] = {
     "serial_baud": ("serial_baud", 1.0, 1e10),
     "queue_bytes": ("queue_bytes", 1.0, 1e9),
 }
+#: the fields where 0 means "no limit" (the default) rather than a value below the range
+_ZERO_IS_OFF = frozenset({"bandwidth_bps", "serial_baud", "queue_bytes"})
 #: what a byte stream can suffer: it cannot lose, duplicate or reorder a datagram it does not have
 STREAM_KEYS = frozenset({"latency_ms", "jitter_ms", "bandwidth_bps", "serial_baud", "queue_bytes", "outage",
                          "profile", "seed"})
@@ -73,6 +75,11 @@ STREAM_KEYS = frozenset({"latency_ms", "jitter_ms", "bandwidth_bps", "serial_bau
 
 class FaultError(ValueError):
     """A fault setting that cannot be used: an unknown key, a bad value, a fault a stream cannot have."""
+
+
+def _in_range(field_name: str, value: float, low: float, high: float) -> bool:
+    """Whether ``value`` is within ``low..high``, or is the 0 that turns a rate or queue limit off."""
+    return low <= value <= high or (field_name in _ZERO_IS_OFF and value == 0.0)
 
 
 @dataclass(frozen=True)
@@ -95,9 +102,8 @@ class DirectionFaults:
     def __post_init__(self) -> None:
         for key, (name, low, high) in _KEYS.items():
             value = getattr(self, name)
-            zero_ok = name in ("bandwidth_bps", "serial_baud", "queue_bytes")
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
-                    low <= value <= high or (zero_ok and value == 0.0)):
+            number = isinstance(value, (int, float)) and not isinstance(value, bool)
+            if not (number and _in_range(name, value, low, high)):
                 raise FaultError(f"{key} must be a number within {low:g}..{high:g}, got {value!r}")
         for t1, t2 in self.outages_s:
             if not (0.0 <= t1 < t2 < math.inf):
@@ -196,8 +202,7 @@ def _field_value(key: str, name: str, value: str) -> tuple[str, Any]:
         raise FaultError(f"unknown link fault {key!r} (known: {known}; prefix down. or up. for one way)")
     field_name, low, high = _KEYS[name]
     number = _number(key, value)
-    zero_ok = field_name in ("bandwidth_bps", "serial_baud", "queue_bytes")
-    if not (low <= number <= high or (zero_ok and number == 0.0)):
+    if not _in_range(field_name, number, low, high):
         raise FaultError(f"{key}={value!r}: must be within {low:g}..{high:g}")
     return field_name, number
 
