@@ -371,7 +371,8 @@ class FaultPipeline:
             self._bad_state = not self._bad_state
         return self._bad_state
 
-    def _dropped(self, datagram: bytes, now_s: float, outage_s: float) -> bool:
+    def _dropped(self, outage_s: float) -> bool:
+        """Whether an outage, loss or a burst takes the next datagram (counted)."""
         faults, counters = self.faults, self.counters
         if any(t1 <= outage_s < t2 for t1, t2 in faults.outages_s):
             counters.dropped_outage += 1
@@ -382,11 +383,6 @@ class FaultPipeline:
         if self._burst_loses():
             counters.dropped_burst += 1
             return True
-        if faults.rate_bytes_s < math.inf and not self.stream:
-            occupancy = self._bandwidth.occupancy(now_s)
-            if occupancy + len(datagram) > faults.queue_limit_bytes:
-                counters.dropped_queue += 1
-                return True
         return False
 
     def _corrupt(self, datagram: bytes) -> bytes:
@@ -408,11 +404,15 @@ class FaultPipeline:
                 self._ready_s = now_s
             self._ready.append((datagram, tag))  # the common case, kept cheap: the live loop sends a lot
             return
-        if not datagram or self._dropped(datagram, now_s, now_s if outage_s is None else outage_s):
+        if not datagram or self._dropped(now_s if outage_s is None else outage_s):
             return
         start_s = now_s
         if faults.rate_bytes_s < math.inf:
-            if self._bandwidth.occupancy(now_s) > 0:
+            occupancy = self._bandwidth.occupancy(now_s)
+            if not self.stream and occupancy + len(datagram) > faults.queue_limit_bytes:
+                counters.dropped_queue += 1  # the radio's buffer is full (a stream waits instead)
+                return
+            if occupancy > 0:
                 counters.queued += 1
             start_s = self._bandwidth.send(len(datagram), now_s, faults)
             counters.max_queue_bytes = max(counters.max_queue_bytes, self._bandwidth.queued_bytes)
