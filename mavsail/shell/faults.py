@@ -207,7 +207,7 @@ def _field_value(key: str, name: str, value: str) -> tuple[str, Any]:
     return field_name, number
 
 
-def _apply(base: DirectionFaults, changes: list[tuple[int, str, Any]]) -> DirectionFaults:
+def _apply(base: DirectionFaults, changes: Iterable[tuple[int, str, Any]]) -> DirectionFaults:
     """``base`` with ``changes`` (rank, field, value): a profile first, then both-way keys, then one-way."""
     values: dict[str, Any] = {}
     for _, name, value in sorted(changes, key=lambda change: change[0]):
@@ -216,6 +216,52 @@ def _apply(base: DirectionFaults, changes: list[tuple[int, str, Any]]) -> Direct
         else:
             values[name] = value
     return dataclasses.replace(base, **values)
+
+
+@dataclass(frozen=True)
+class FaultQuery:
+    """A link URL's fault query, parsed and checked once; :meth:`over` lays it over any settings.
+
+    ``down`` and ``up``: the (rank, field, value) changes of each direction; ``seed``: the query's
+    ``seed=``, or None.
+    """
+
+    down: tuple[tuple[int, str, Any], ...] = ()
+    up: tuple[tuple[int, str, Any], ...] = ()
+    seed: int | None = None
+
+    @classmethod
+    def parse(cls, query: str, *, stream: bool = False) -> FaultQuery:
+        """Parse and check ``query`` (see :func:`parse_faults`), or raise FaultError naming the key."""
+        seed = None
+        changes: dict[str, list[tuple[int, str, Any]]] = {"down": [], "up": []}
+        for key, value in _split_query(query):
+            direction, dot, name = key.partition(".")
+            if not dot:
+                direction, name = "", key
+            elif direction not in DIRECTIONS:
+                raise FaultError(f"link fault {key!r}: the prefix must be down. or up.")
+            if stream and name not in STREAM_KEYS:
+                raise FaultError(f"link fault {key!r} does not apply to a TCP stream (it can have "
+                                 f"{', '.join(sorted(STREAM_KEYS - {'seed'}))}; seed)")
+            if name == "seed":
+                if direction:
+                    raise FaultError(f"link fault {key!r}: the seed is one per link, without a prefix")
+                if not value.isdigit():
+                    raise FaultError(f"{key}={value!r}: the seed must be a whole number >= 0")
+                seed = int(value)
+                continue
+            field_name, parsed = _field_value(key, name, value)
+            rank = 0 if field_name == "profile" else (2 if direction else 1)
+            for each in ([direction] if direction else DIRECTIONS):
+                changes[each].append((rank, field_name, parsed))
+        return cls(tuple(changes["down"]), tuple(changes["up"]), seed)
+
+    def over(self, base: LinkFaults | None = None) -> LinkFaults:
+        """``base`` (default: no faults) with this query's settings; what the query does not name stays."""
+        base = base or LinkFaults()
+        return LinkFaults(_apply(base.down, self.down), _apply(base.up, self.up),
+                          base.seed if self.seed is None else self.seed)
 
 
 def parse_faults(query: str, *, stream: bool = False, base: LinkFaults | None = None) -> LinkFaults:
@@ -231,30 +277,7 @@ def parse_faults(query: str, *, stream: bool = False, base: LinkFaults | None = 
     FaultError
         Naming the first unknown key, bad value or fault a stream cannot have.
     """
-    base = base or LinkFaults()
-    seed = base.seed
-    changes: dict[str, list[tuple[int, str, Any]]] = {"down": [], "up": []}
-    for key, value in _split_query(query):
-        direction, dot, name = key.partition(".")
-        if not dot:
-            direction, name = "", key
-        elif direction not in DIRECTIONS:
-            raise FaultError(f"link fault {key!r}: the prefix must be down. or up.")
-        if stream and name not in STREAM_KEYS:
-            raise FaultError(f"link fault {key!r} does not apply to a TCP stream (it can have "
-                             f"{', '.join(sorted(STREAM_KEYS - {'seed'}))}; seed)")
-        if name == "seed":
-            if direction:
-                raise FaultError(f"link fault {key!r}: the seed is one per link, without a prefix")
-            if not value.isdigit():
-                raise FaultError(f"{key}={value!r}: the seed must be a whole number >= 0")
-            seed = int(value)
-            continue
-        field_name, parsed = _field_value(key, name, value)
-        rank = 0 if field_name == "profile" else (2 if direction else 1)
-        for each in ([direction] if direction else DIRECTIONS):
-            changes[each].append((rank, field_name, parsed))
-    return LinkFaults(_apply(base.down, changes["down"]), _apply(base.up, changes["up"]), seed)
+    return FaultQuery.parse(query, stream=stream).over(base)
 
 
 def describe(faults: DirectionFaults) -> str:

@@ -25,8 +25,9 @@ with signing on, a good signature): a stray or forged datagram from another sock
 
 A poor radio: what is sent and received passes the link's ``down`` and ``up`` fault pipelines
 (:mod:`mavsail.shell.faults`), set by the URL's query (``udpout:127.0.0.1:14550?loss=20``), by
-:class:`Impairment` (``--loss/--latency/--jitter``, every link) or :meth:`Link.set_faults` while the boat
-runs; delays run on ``wall_s``, outages on ``sim_s``, and what waits is let go by :meth:`Link.release`.
+``mavsail run --loss/--latency/--jitter`` (every link), :meth:`Link.impair` or :meth:`Link.set_faults`
+while the boat runs; delays run on ``wall_s``, outages on ``sim_s``, and what waits is let go by
+:meth:`Link.release`.
 ``outbound_filter`` / ``inbound_filter`` (``bytes -> list[bytes]``) come first, a seam for tests.
 """
 

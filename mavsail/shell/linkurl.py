@@ -4,9 +4,9 @@ query), loopback only."""
 from __future__ import annotations
 
 import ipaddress
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
-from mavsail.shell.faults import FaultError, LinkFaults, parse_faults
+from mavsail.shell.faults import FaultError, FaultQuery, LinkFaults
 
 LINK_KINDS = ("udpout", "udpin", "tcpin")
 
@@ -19,13 +19,14 @@ class LinkError(ValueError):
 class LinkAddress:
     """A parsed link URL: ``kind`` is one of ``udpout``, ``udpin``, ``tcpin``; ``host`` is loopback.
 
-    ``query``: the link faults after ``?`` (``loss=20&down.latency_ms=300``), checked here.
+    ``query``: the link faults after ``?`` (``loss=20&down.latency_ms=300``), parsed and checked here, once.
     """
 
     kind: str
     host: str
     port: int
     query: str = ""
+    _faults: FaultQuery = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.kind not in LINK_KINDS:
@@ -40,13 +41,13 @@ class LinkAddress:
                 "(use 127.0.0.1)"
             )
         try:
-            parse_faults(self.query, stream=self.kind == "tcpin")
+            object.__setattr__(self, "_faults", FaultQuery.parse(self.query, stream=self.kind == "tcpin"))
         except FaultError as exc:
             raise LinkError(f"{self.url}?{self.query}: {exc}") from None
 
     def faults(self, base: LinkFaults | None = None) -> LinkFaults:
         """The link faults of the query over ``base`` (the ``--loss/--latency/--jitter`` defaults)."""
-        return parse_faults(self.query, stream=self.kind == "tcpin", base=base)
+        return self._faults.over(base)
 
     @property
     def url(self) -> str:

@@ -18,8 +18,8 @@ from typing import Any
 
 from mavsail import angles
 from mavsail.shell import sailboats
+from mavsail.shell.faults import DirectionFaults, LinkFaults
 from mavsail.shell.links import (
-    Impairment,
     Link,
     LinkAddress,
     LinkError,
@@ -346,8 +346,15 @@ def _vehicle_config(args: argparse.Namespace, scenario: LoadedScenario | None, h
         raise UsageError(f"cannot configure the boat: {exc}") from None
 
 
-def _open_everything(args: argparse.Namespace, addresses: list[LinkAddress], config: Any,
-                     impairment: Impairment) -> tuple[Any, list[Link], TlogWriter | None]:
+def _radio_faults(args: argparse.Namespace, stream: bool) -> LinkFaults:
+    """``--loss/--latency/--jitter`` (in the units typed): the faults of every link, each way, under its
+    URL's own; a ``stream`` loses nothing."""
+    return LinkFaults.both(DirectionFaults(loss_pct=0.0 if stream else args.loss, latency_ms=args.latency,
+                                           jitter_ms=args.jitter))
+
+
+def _open_everything(args: argparse.Namespace, addresses: list[LinkAddress], config: Any
+                     ) -> tuple[Any, list[Link], TlogWriter | None]:
     """The links, the tlog and the vehicle; on any failure nothing is left open and no new log remains."""
     from mavsail.vehicle import Vehicle
 
@@ -356,7 +363,7 @@ def _open_everything(args: argparse.Namespace, addresses: list[LinkAddress], con
     try:
         for number, address in enumerate(addresses):
             links.append(open_link(address, number, src_system=config.sysid, tcp_clients=args.tcp_clients))
-            links[-1].set_faults(address.faults(impairment.faults(links[-1].stream)), seed=config.seed)
+            links[-1].set_faults(address.faults(_radio_faults(args, links[-1].stream)), seed=config.seed)
         if args.tlog is not None:
             try:
                 tlog = TlogWriter(args.tlog, epoch_unix_s=time.time())
@@ -383,13 +390,13 @@ def _open_everything(args: argparse.Namespace, addresses: list[LinkAddress], con
 
 
 def _start_lines(args: argparse.Namespace, boat: LiveBoat, addresses: list[LinkAddress], home: Home,
-                 impairment: Impairment, notes: list[str]) -> list[str]:
+                 notes: list[str]) -> list[str]:
     vehicle, links, tlog = boat.vehicle, boat.links, boat.tlog
     hints = [_connect_hint(address, link) for address, link in zip(addresses, links, strict=True)]
     speed = f", speedup {args.speedup:g}x" if args.speedup != 1.0 else ""
     lines = [f"boat sysid {vehicle.sysid} at {home.lat_deg:.5f},{home.lon_deg:.5f} heading "
              f"{home.heading_cw_deg:g}{speed}; {hints[0]}", *hints[1:], *notes]
-    if impairment.active:
+    if _radio_faults(args, stream=False).active:
         tcp = any(address.kind == "tcpin" for address in addresses)
         lines.append(f"poor radio on every link: loss {args.loss:g}% each way{' (UDP only)' if tcp else ''}, "
                      f"latency {args.latency:g} ms + jitter 0..{args.jitter:g} ms each way")
@@ -414,16 +421,14 @@ def _build_boat(args: argparse.Namespace, lock: ParamsFileLock | None) -> tuple[
     notes: list[str] = []
     saved = _load_saved(args, notes)
     config = _vehicle_config(args, scenario, home, seed, saved, notes)
-    impairment = Impairment(loss=args.loss / 100.0, latency_s=args.latency / 1000.0,
-                            jitter_s=args.jitter / 1000.0, seed=seed)
-    vehicle, links, tlog = _open_everything(args, addresses, config, impairment)
+    vehicle, links, tlog = _open_everything(args, addresses, config)
     if saved.loaded is not None and saved.loaded.existed:
         notes.extend(_params_notes(args.params, saved.loaded, list(vehicle.rejected_params),
                                    vehicle.param_values()))
     boat = LiveBoat(vehicle=vehicle, links=links, tlog=tlog, params_path=args.params,
                     mission_path=saved.mission_path, mission_unrestored=saved.mission_unrestored,
                     params_lock=lock, signing_key=signing_key)
-    return boat, _start_lines(args, boat, addresses, home, impairment, notes)
+    return boat, _start_lines(args, boat, addresses, home, notes)
 
 
 def _fault_lines(links: Sequence[Link]) -> list[str]:
