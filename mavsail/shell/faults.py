@@ -149,6 +149,10 @@ class LinkFaults:
     def active(self) -> bool:
         return self.down.active or self.up.active
 
+    def stream_problems(self) -> list[str]:
+        """The keys set either way that a byte stream cannot have, sorted."""
+        return sorted({*self.down.stream_problems(), *self.up.stream_problems()})
+
 
 def _number(key: str, text: str) -> float:
     try:
@@ -364,10 +368,15 @@ class FaultPipeline:
         self.faults = DirectionFaults()
         self.configure(faults or DirectionFaults())
 
-    def configure(self, faults: DirectionFaults, seed: int | str | None = None) -> None:
-        """Use ``faults`` from now on (what waits keeps its time); a new ``seed`` restarts the draws."""
-        if self.stream and faults.stream_problems():
-            raise FaultError(f"a TCP stream cannot have {', '.join(faults.stream_problems())}")
+    def configure(self, faults: DirectionFaults, seed: int | str | None = None, *,
+                  stream_checked: bool = False) -> None:
+        """Use ``faults`` from now on (what waits keeps its time); a new ``seed`` restarts the draws.
+
+        ``stream_checked``: the caller has made sure a stream's ``faults`` are ones a stream can have (a
+        link checks both directions before it changes either), so they are not checked again here.
+        """
+        if self.stream and not stream_checked and (problems := faults.stream_problems()):
+            raise FaultError(f"a TCP stream cannot have {', '.join(problems)}")
         if seed is not None and seed != self._seed:
             self._seed, self._rng = seed, {}
         self.faults = faults

@@ -158,16 +158,15 @@ class Link:
         FaultError
             A bad setting, or one a TCP stream cannot have; nothing changes.
         """
-        if isinstance(faults, str):
+        if isinstance(faults, str):  # the parser refuses what a stream cannot have, naming the key
             faults = parse_faults(faults, stream=self.stream, base=self.faults)
-        problems = faults.down.stream_problems() + faults.up.stream_problems() if self.stream else []
-        if problems:
-            raise FaultError(f"a TCP stream cannot have {', '.join(sorted(set(problems)))}")
+        elif self.stream and (problems := faults.stream_problems()):
+            raise FaultError(f"a TCP stream cannot have {', '.join(problems)}")
         if seed is not None:
             self._fault_seed = seed
         link_seed = faults.seed if faults.seed is not None else self._fault_seed
-        self._down.configure(faults.down, seed=f"{link_seed}:{self.number}:down")
-        self._up.configure(faults.up, seed=f"{link_seed}:{self.number}:up")
+        self._down.configure(faults.down, seed=f"{link_seed}:{self.number}:down", stream_checked=True)
+        self._up.configure(faults.up, seed=f"{link_seed}:{self.number}:up", stream_checked=True)
         self.faults = faults
 
     def fault_report(self) -> dict[str, dict[str, Any]]:
