@@ -71,34 +71,21 @@ def _speedup_arg(text: str) -> float:
     return value
 
 
-def _sysid_arg(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--sysid must be an integer 1..255, got {text!r}") from None
-    if not 1 <= value <= 255:
-        raise argparse.ArgumentTypeError(f"--sysid must be within 1..255, got {value}")
-    return value
+def _int_arg(flag: str, low: int, high: int | None = None) -> Callable[[str], int]:
+    """An argparse type: a whole number within ``low..high`` (``high`` None: no upper bound)."""
+    bounds = f">= {low}" if high is None else f"{low}..{high}"
 
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{flag} must be an integer {bounds}, got {text!r}") from None
+        if not (low <= value and (high is None or value <= high)):
+            within = bounds if high is None else f"within {bounds}"
+            raise argparse.ArgumentTypeError(f"{flag} must be {within}, got {value}")
+        return value
 
-def _tcp_clients_arg(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--tcp-clients must be an integer 1..1000, got {text!r}") from None
-    if not 1 <= value <= 1000:
-        raise argparse.ArgumentTypeError(f"--tcp-clients must be within 1..1000, got {value}")
-    return value
-
-
-def _seed_arg(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--seed must be an integer >= 0, got {text!r}") from None
-    if not value >= 0:
-        raise argparse.ArgumentTypeError(f"--seed must be >= 0, got {value}")
-    return value
+    return parse
 
 
 def _ranged_arg(flag: str, low: float, high: float, unit: str) -> Callable[[str], float]:
@@ -120,10 +107,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"a ground-station link, repeatable: udpout:HOST:PORT, udpin:HOST:PORT or "
                              f"tcpin:HOST:PORT, loopback only (default {DEFAULT_OUT}); link faults after ?, "
                              "e.g. udpout:127.0.0.1:14550?down.loss=20&latency_ms=300 (docs/link-faults.md)")
-    parser.add_argument("--tcp-clients", type=_tcp_clients_arg, default=DEFAULT_TCP_CLIENTS, metavar="N",
+    parser.add_argument("--tcp-clients", type=_int_arg("--tcp-clients", 1, 1000), default=DEFAULT_TCP_CLIENTS,
+                        metavar="N",
                         help=f"ground stations a tcpin link serves at once (default {DEFAULT_TCP_CLIENTS}); "
                              f"when full, one silent for {TCP_SILENT_S:g} s makes room for a newcomer")
-    parser.add_argument("--sysid", type=_sysid_arg, default=None, metavar="N",
+    parser.add_argument("--sysid", type=_int_arg("--sysid", 1, 255), default=None, metavar="N",
                         help="MAVLink system id (SYSID_THISMAV; default 1 or the params file's value)")
     parser.add_argument("--home", type=_home_arg, default=None, metavar="LAT,LON[,ALT,HEADING]",
                         help=f"start position and compass heading (default {_DEFAULT_HOME_TEXT}: "
@@ -155,7 +143,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fault", action="append", default=[], metavar="NAME[:ARGS][@T]",
                         help="act out a protocol fault of the catalogue (repeatable; docs/faults.md), e.g. "
                              "command.failed:400, mission.final_ack_missing, connection.heartbeat_stop:10@30")
-    parser.add_argument("--seed", type=_seed_arg, default=None,
+    parser.add_argument("--seed", type=_int_arg("--seed", 0), default=None,
                         help="random seed for the controller noise and the radio (default: the scenario's, "
                              "else 0)")
     parser.add_argument("--log-level", default="INFO", type=str.upper,
