@@ -25,7 +25,6 @@ import json
 import math
 import os
 import socket
-import sys
 import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -34,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from mavsail.shell import abstractname
 from mavsail.shell.atomicfile import atomic_write_text
 
 MAX_PARAM_NAME_CHARS = 16
@@ -341,18 +341,15 @@ def remove_leftover_temporaries(params_path: str | os.PathLike[str]) -> list[Pat
 def _claim_name(real: Path) -> socket.socket | None:
     """Bind an abstract Unix socket named after ``real`` (Linux): held while the process lives, and unlike
     a lock file nobody can delete it. None where there is no abstract namespace. Raises ParamsFileBusy."""
-    if not sys.platform.startswith("linux"):
+    if not abstractname.AVAILABLE:
         return None
     digest = hashlib.sha256(os.fsencode(real)).hexdigest()[:40]
-    sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     try:
-        sock.bind(b"\0mavsail-params-" + digest.encode())
+        return abstractname.hold_name(f"mavsail-params-{digest}", socket.SOCK_STREAM)
     except OSError as exc:
-        sock.close()
         if exc.errno == errno.EADDRINUSE:
             raise ParamsFileBusy(f"{str(real)!r} is in use by another mavsail run") from None
         return None
-    return sock
 
 
 class ParamsFileLock:

@@ -14,11 +14,11 @@ Two ways to notice it from here, both on this machine only:
 from __future__ import annotations
 
 import socket
-import sys
 from collections.abc import Iterable
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from mavsail.shell import abstractname
 from mavsail.shell.linkurl import LinkAddress
 
 _MAX_SYSID = 255
@@ -35,19 +35,12 @@ def is_other_vehicle_with(msg: object, sysid: int) -> bool:
             and msg.autopilot != mavlink2.MAV_AUTOPILOT_INVALID)  # type: ignore[attr-defined]
 
 
-def _name(address: LinkAddress, sysid: int) -> bytes:
-    return f"\0mavsail-udpout-{address.host}:{address.port}-sysid-{sysid}".encode()
-
-
 def _claim(address: LinkAddress, sysid: int) -> socket.socket | None:
     """The bound name, or None if another process holds it."""
-    sock = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
     try:
-        sock.bind(_name(address, sysid))
+        return abstractname.hold_name(f"mavsail-udpout-{address.host}:{address.port}-sysid-{sysid}")
     except OSError:
-        sock.close()
         return None
-    return sock
 
 
 def _is_free(address: LinkAddress, sysid: int) -> bool:
@@ -62,8 +55,7 @@ class SysidClaims:
     """The names one boat holds for its ``udpout`` destinations and its current system id (see the module)."""
 
     def __init__(self, addresses: Iterable[LinkAddress]) -> None:
-        linux = sys.platform.startswith("linux")  # the abstract socket namespace
-        self._addresses = [a for a in addresses if a.kind == "udpout"] if linux else []
+        self._addresses = [a for a in addresses if a.kind == "udpout"] if abstractname.AVAILABLE else []
         self._held: list[socket.socket] = []
 
     def claim(self, sysid: int) -> list[str]:
