@@ -321,7 +321,9 @@ def remove_leftover_temporaries(params_path: str | os.PathLike[str]) -> list[Pat
     """Remove the temporary files an interrupted save of this params file left (a ``kill -9`` mid-write).
 
     Only the boat holding the file's lock may call it: the names are those its own saves use
-    (``.FILE.*.tmp``, ``.FILE.mission.json.*.tmp``, ``FILE.signing.tmp``). Returns what was removed.
+    (:mod:`mavsail.shell.atomicfile`'s ``.FILE.*.tmp``, the mission state's ``.FILE.mission.json.*.tmp`` and
+    the signing store's ``.FILE.signing.*.tmp`` among them) and ``FILE.signing.tmp``, the one fixed name of
+    the signing store's saves in earlier versions. Returns what was removed.
     """
     p = Path(params_path)
     patterns = [f".{p.name}.*.tmp", f".{mission_state_path(p).name}.*.tmp", f"{p.name}.signing.tmp"]

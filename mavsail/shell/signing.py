@@ -18,7 +18,8 @@ gives ``FILE.signing``) the boat's timestamp and, for each stream, a *bound* are
 at the next start, which refuses anything of a stream at or below its bound. A bound is written ahead of
 what was accepted: when a stream's timestamp passes its stored bound, the bound becomes that timestamp
 plus :data:`STORE_AHEAD_TICKS` (one second) and is written *before* the packet is accepted (a temporary
-file renamed over the store, so a ``kill -9`` at any moment leaves the old table or the new one). Every
+file, fsynced, renamed over the store by :mod:`mavsail.shell.atomicfile`, so a ``kill -9`` or a power cut at
+any moment leaves the old table or the new one, and a write that fails leaves no temporary file). Every
 accepted packet is thus at or below a stored bound, and the store is written at most about once a second
 per stream (a station's timestamps move with its clock), not once a packet. A clean stop (SIGTERM,
 Ctrl-C) writes the exact newest timestamps instead (:meth:`SigningState.save`).
@@ -34,8 +35,8 @@ stays refused there until it sets its timestamp from its clock again (MAVProxy d
 
 If the store cannot be written, a signed packet that needs a new bound is refused (and the error logged
 once) rather than accepted unrecorded; one under its stream's stored bound is still accepted, as the file
-on disk already refuses it after a restart. The write is not fsynced: it survives the process being
-killed, not the machine losing power.
+on disk already refuses it after a restart. A write, fsync included, takes about half a millisecond on a
+local disk, at most about once a second per stream.
 
 Without a store the table lives as long as the process: an in-process reboot (PREFLIGHT_REBOOT_SHUTDOWN)
 keeps it, but after the process restarts only the one-minute window stands between a captured packet and
@@ -55,6 +56,8 @@ from collections.abc import Callable
 from pathlib import Path
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from mavsail.shell.atomicfile import atomic_write_text
 
 logger = logging.getLogger(__name__)
 
@@ -200,10 +203,8 @@ class SigningState:
         lines = [f"timestamp {timestamp}"]
         lines.extend(f"stream {link} {sysid} {compid} {stamp}"
                      for (link, sysid, compid), stamp in sorted(bounds.items()))
-        tmp = self._store.with_name(self._store.name + ".tmp")  # one fixed name: a kill leaves no litter
         try:
-            tmp.write_text("\n".join(lines) + "\n", encoding="ascii")
-            os.replace(tmp, self._store)
+            atomic_write_text(self._store, "\n".join(lines) + "\n", encoding="ascii")
         except OSError as exc:
             if str(exc) != self._store_error:
                 self._store_error = str(exc)

@@ -24,13 +24,13 @@ def test_the_next_boot_removes_the_temporary_files_an_interrupted_save_left(tmp_
     params = tmp_path / "boat.parm"
     params.write_text("HDG_GP 0.2\n")
     ours = [tmp_path / ".boat.parm.k2j4x9.tmp", tmp_path / ".boat.parm.mission.json.q8a1zz.tmp",
-            tmp_path / "boat.parm.signing.tmp"]
+            tmp_path / ".boat.parm.signing.a7b3c1.tmp", tmp_path / "boat.parm.signing.tmp"]
     others = [tmp_path / ".other.parm.k2j4x9.tmp", tmp_path / "notes.tmp"]
     for path in ours + others:
         path.write_text("half a save")
     boat = mavsail_run("--out", gcs.out_url, "--params", str(params))
     gcs.wait_heartbeat()
-    assert "removed 3 temporary file(s)" in boat.wait_for_line("temporary file")
+    assert "removed 4 temporary file(s)" in boat.wait_for_line("temporary file")
     assert [p for p in ours if p.exists()] == []
     assert all(p.exists() for p in others)  # another params file's, and the user's own: not the boat's
 

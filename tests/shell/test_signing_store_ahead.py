@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import resource
 from pathlib import Path
 
 import pytest
@@ -138,3 +139,20 @@ def test_an_unwritable_store_refuses_what_needs_a_new_bound_and_keeps_what_it_co
     assert not state.verify(signed(bound + 1), 255, 190)
     assert state.last_timestamp(STREAM) == START_TICKS + 1
     assert "cannot record the replay table" in caplog.text
+
+
+def test_a_store_write_cut_short_refuses_the_packet_and_leaves_no_temporary_file(store):
+    """A write that fails half-way (the file size limit here: EFBIG after 8 bytes) refuses the packet that
+    needed it, keeps the old store whole, and leaves nothing beside it."""
+    state = boat(store)
+    assert state.verify(signed(START_TICKS), 255, 190)
+    before = store.read_bytes()
+    soft, hard = resource.getrlimit(resource.RLIMIT_FSIZE)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (8, hard))
+    try:
+        accepted = state.verify(signed(START_TICKS + 2 * STORE_AHEAD_TICKS), 255, 190)
+    finally:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (soft, hard))
+    assert not accepted
+    assert store.read_bytes() == before
+    assert [p.name for p in store.parent.iterdir()] == [store.name]
