@@ -27,12 +27,13 @@ This module parses text it is given (the caller reads the files); errors name th
 
 from __future__ import annotations
 
-import math
+import functools
 import re
 import tomllib
 from dataclasses import dataclass, field
 from typing import Any
 
+from mavsail.model import scenario
 from mavsail.model.params import ParameterError
 from mavsail.model.wind import Current, Wind
 
@@ -48,8 +49,8 @@ _TOP = {"scenario", "wind", "current", "params"}
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,199}")
 
 
-class SailScenarioError(ValueError):
-    """A sailing scenario text is malformed; the message names the source and the field."""
+class SailScenarioError(scenario.ScenarioError):
+    """A sailing scenario text is malformed; the message (and ``field``) names the source and the field."""
 
 
 @dataclass(frozen=True)
@@ -75,21 +76,9 @@ class SailingScenario:
         return {**values, **self.params}
 
 
-def _err(source: str, where: str, what: str) -> SailScenarioError:
-    return SailScenarioError(f"{source}: {where}: {what}")
-
-
-def _number(source: str, where: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _err(source, where, f"must be a finite number, got {value!r}")
-    try:
-        number = float(value)
-    except OverflowError:  # TOML integers are unbounded in tomllib: 1e400 written out in digits
-        digits = len(str(abs(value)))
-        raise _err(source, where, f"must be finite, got an integer of {digits} digits") from None
-    if not math.isfinite(number):
-        raise _err(source, where, f"must be a finite number, got {value!r}")
-    return number
+# the paper's scenarios' checks and messages, raising this module's error
+_err = functools.partial(scenario._err, error=SailScenarioError)
+_number = functools.partial(scenario._number, kind=float, error=SailScenarioError)
 
 
 def _table(data: dict[str, Any], source: str, name: str, keys: set[str] | None) -> dict[str, Any]:

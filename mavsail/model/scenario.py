@@ -136,8 +136,9 @@ class Scenario:
         return max(1, round(self.record_dt_s / self.dt_s))
 
 
-def _err(source: str, field: str, problem: str) -> ScenarioError:
-    return ScenarioError(f"{source}: {field}: {problem}", field)
+def _err(source: str, field: str, problem: str, error: type[ScenarioError] = ScenarioError) -> ScenarioError:
+    """``error`` naming the source and the field (the sailing scenarios raise their own kind)."""
+    return error(f"{source}: {field}: {problem}", field)
 
 
 _HEADER = re.compile(r"^\s*(\[\[?)\s*([A-Za-z0-9_.-]+)\s*\]\]?\s*(#.*)?$")
@@ -195,20 +196,22 @@ def _field_line(text: str, field: str) -> int | None:
     return None
 
 
-def _number(source: str, field: str, value: Any, kind: type) -> float | int:
+def _number(source: str, field: str, value: Any, kind: type, error: type[ScenarioError] = ScenarioError
+            ) -> float | int:
+    """A TOML ``value`` as a ``kind`` (int, or a finite float), or ``error`` naming the field."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _err(source, field, f"must be a number, got {value!r}")
+        raise _err(source, field, f"must be a number, got {value!r}", error)
     if kind is int:
         if not isinstance(value, int):
-            raise _err(source, field, f"must be an integer, got {value!r}")
+            raise _err(source, field, f"must be an integer, got {value!r}", error)
         return value
     try:
         number = float(value)
     except OverflowError:  # TOML integers are unbounded in tomllib: 1e400 written out in digits
         digits = len(str(abs(value)))
-        raise _err(source, field, f"must be finite, got an integer of {digits} digits") from None
+        raise _err(source, field, f"must be finite, got an integer of {digits} digits", error) from None
     if not math.isfinite(number):
-        raise _err(source, field, f"must be finite, got {value!r}")
+        raise _err(source, field, f"must be finite, got {value!r}", error)
     return number
 
 
