@@ -40,24 +40,21 @@ def _require(ok: bool, cls: type, name: str, what: str, value: object) -> None:
         raise ParameterError(f"{cls.__name__}.{name} must be {what}, got {value!r}")
 
 
+def _finite(value: object) -> bool:
+    """A finite int or float, not a bool."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
 def _finite_nonneg(obj: object, names: tuple[str, ...]) -> None:
     for name in names:
         value = getattr(obj, name)
-        _require(
-            isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-            and value >= 0.0,
-            type(obj), name, "a finite number >= 0", value,
-        )
+        _require(_finite(value) and value >= 0.0, type(obj), name, "a finite number >= 0", value)
 
 
 def _finite_pos(obj: object, names: tuple[str, ...]) -> None:
     for name in names:
         value = getattr(obj, name)
-        _require(
-            isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-            and value > 0.0,
-            type(obj), name, "a finite number > 0", value,
-        )
+        _require(_finite(value) and value > 0.0, type(obj), name, "a finite number > 0", value)
 
 
 @dataclass(frozen=True)

@@ -27,21 +27,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mavsail.model.params import ParameterError
+# the model parameters' own checks, so a bad wind reads like a bad boat
+from mavsail.model.params import ParameterError, _finite, _finite_nonneg, _finite_pos, _require
 
 __all__ = ["Wind", "Current", "WindField", "OrnsteinUhlenbeck", "wind_over_water"]
 
 _DEG = math.pi / 180.0
 _BLOCK = 256
-
-
-def _check(ok: bool, cls: str, name: str, what: str, value: object) -> None:
-    if not ok:
-        raise ParameterError(f"{cls}.{name} must be {what}, got {value!r}")
-
-
-def _finite(value: object) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 @dataclass(frozen=True)
@@ -58,20 +50,16 @@ class Wind:
 
     def __post_init__(self) -> None:
         d = self.direction_from_deg
-        _check(_finite(d), "Wind", "direction_from_deg", "finite", d)
-        for name in ("speed_m_s", "gust_std_m_s", "shift_std_deg"):
-            v = getattr(self, name)
-            _check(_finite(v) and v >= 0.0, "Wind", name, "a finite number >= 0", v)
-        for name in ("gust_tau_s", "shift_tau_s"):
-            v = getattr(self, name)
-            _check(_finite(v) and v > 0.0, "Wind", name, "a finite number > 0", v)
+        _require(_finite(d), Wind, "direction_from_deg", "finite", d)
+        _finite_nonneg(self, ("speed_m_s", "gust_std_m_s", "shift_std_deg"))
+        _finite_pos(self, ("gust_tau_s", "shift_tau_s"))
         last = -math.inf
-        _check(isinstance(self.schedule, (list, tuple)), "Wind", "schedule", "a list of steps", self.schedule)
+        _require(isinstance(self.schedule, (list, tuple)), Wind, "schedule", "a list of steps", self.schedule)
         for i, step in enumerate(self.schedule):
             ok = (isinstance(step, (list, tuple)) and len(step) == 3 and all(_finite(x) for x in step)
                   and step[0] >= last and step[2] >= 0.0)
-            _check(ok, "Wind", f"schedule[{i}]", "(t_s >= previous t_s, direction_from_deg, speed_m_s >= 0)",
-                   step)
+            _require(ok, Wind, f"schedule[{i}]", "(t_s >= previous t_s, direction_from_deg, speed_m_s >= 0)",
+                     step)
             last = step[0]
         # plain float tuples (a scenario file gives lists; numpy scalars would slow the step)
         object.__setattr__(self, "schedule", tuple(tuple(float(x) for x in s) for s in self.schedule))
@@ -85,9 +73,8 @@ class Current:
     drift_m_s: float = 0.0
 
     def __post_init__(self) -> None:
-        _check(_finite(self.set_deg), "Current", "set_deg", "finite", self.set_deg)
-        d = self.drift_m_s
-        _check(_finite(d) and d >= 0.0, "Current", "drift_m_s", "a finite number >= 0", d)
+        _require(_finite(self.set_deg), Current, "set_deg", "finite", self.set_deg)
+        _finite_nonneg(self, ("drift_m_s",))
 
     @property
     def north_east_m_s(self) -> tuple[float, float]:
