@@ -189,6 +189,14 @@ def critical_delay(model: YawModel, w_max_rad_s: float | None = None) -> Critica
     return CriticalDelay(float(tau), float(w), 2.0 * math.pi / w, model.controller.delay_mode)
 
 
+def _loop_coefficients(model: YawModel) -> tuple[float, float, float]:
+    """:func:`linear_coefficients`, or ParameterError without a positive loop gain."""
+    a, a_gd, b = linear_coefficients(model)
+    if not a > 0.0:
+        raise ParameterError("the critical latency needs a positive loop gain (gp > 0 and a moving boat)")
+    return a, a_gd, b
+
+
 def crossings(model: YawModel) -> list[tuple[float, float]]:
     """Every point where a root of the linearised loop meets the imaginary axis, as ``(w, tau)`` pairs.
 
@@ -214,9 +222,7 @@ def crossings(model: YawModel) -> list[tuple[float, float]]:
     :func:`_crossing_polynomial` in ``w^2`` (up to six, not all with ``|E| = 1``), each polished on
     ``log |E(i w)|`` and kept only where a solution lies on the unit circle.
     """
-    a, a_gd, b = linear_coefficients(model)
-    if not a > 0.0:
-        raise ParameterError("the critical latency needs a positive loop gain (gp > 0 and a moving boat)")
+    a, a_gd, b = _loop_coefficients(model)
     if model.controller.gi != 0.0:
         return _integral_crossings(model)
     if model.controller.delay_mode == "appendix":
@@ -308,11 +314,10 @@ def critical_latency_s(model: YawModel) -> float:
     ``s^3 + c s^2 + a s + a gi`` needs ``c > gi``, Routh-Hurwitz): then 0. Raises ParameterError without a
     positive loop gain.
     """
-    found = crossings(model)
-    _, a_gd, b = linear_coefficients(model)
+    _, a_gd, b = _loop_coefficients(model)
     if not a_gd + b > model.controller.gi:
-        return 0.0
-    return min((tau for _, tau in found), default=math.inf)
+        return 0.0  # unsettled at no delay: the crossings cannot change that
+    return min((tau for _, tau in crossings(model)), default=math.inf)
 
 
 def rightmost_root(model: YawModel, latency_s: float, guess: complex) -> complex:
