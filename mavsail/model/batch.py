@@ -29,7 +29,7 @@ import numpy as np
 from mavsail.model.batch_lags import _YA, PerBoatLags
 from mavsail.model.params import Boat, ParameterError, YawModel
 from mavsail.model.polysin import scaled_sin
-from mavsail.model.stepper import _INT_TOL
+from mavsail.model.stepper import _INT_TOL, _lag_plan
 
 __all__ = [
     "BatchYawStepper",
@@ -195,7 +195,7 @@ class BatchYawStepper(PerBoatLags):
             self._frr = np.zeros((size, n))
         self._k = 0
         if self._kind == "common":
-            self._plans = [self._plan_common(float(u[0]) - cf) for cf in (0.0, 0.5, 1.0)]
+            self._plans = [_lag_plan(float(u[0]) - cf, dt) for cf in (0.0, 0.5, 1.0)]
         elif self._kind == "per_boat":
             self._init_per_boat(u, y0)
         # constants of the law, in radians of rudder
@@ -218,7 +218,7 @@ class BatchYawStepper(PerBoatLags):
 
     def _allocate_scratch(self, n: int) -> None:
         """The work arrays every step writes in place, so a step allocates (almost) nothing."""
-        names = ("ylh", "rlh", "yl1", "rl1", "yl0", "rl0", "e", "ah", "a1", "tmp", "t4", "y_new", "r_new")
+        names = ("ylh", "rlh", "yl1", "rl1", "yl0", "rl0", "e", "tmp", "t4")
         self._buf = {name: np.empty(n) for name in names}
         self._nd = {name: np.empty(n) for name in ("e", "tmp", "ys", "rs", "acc_y", "acc_r", "kr")}
         self._t_law = np.empty(n)
@@ -227,18 +227,6 @@ class BatchYawStepper(PerBoatLags):
         self._e2, self._t2, self._s2, self._a2, self._x2 = np.empty((5, 2, n))
         self._t_lag = np.empty(n)
         self._t_err = np.empty(n)
-
-    # ------------------------------------------------------------------ plans
-    def _plan_common(self, u: float) -> tuple[int, int, float, float, float, float]:
-        nearest = round(u)
-        if abs(u - nearest) < _INT_TOL:
-            return (-nearest, -nearest, 1.0, 0.0, 0.0, 0.0)
-        m = math.ceil(u)
-        th = m - u
-        th2, th3 = th * th, th * th * th
-        dt = self._dt
-        return (-m, -m + 1, 2 * th3 - 3 * th2 + 1, (th3 - 2 * th2 + th) * dt,
-                -2 * th3 + 3 * th2, (th3 - th2) * dt)
 
     @property
     def n_boats(self) -> int:
