@@ -26,7 +26,9 @@ import statistics
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 os.environ.setdefault("MAVLINK20", "1")
 
@@ -71,6 +73,21 @@ class Station:
             now = time.monotonic()
         self.messages += len(out)
         return out
+
+    def recv(self, accept: Callable[[Any], bool], timeout_s: float):
+        """The first message within ``timeout_s`` that ``accept`` takes, or None; one datagram at a time,
+        so what arrived after it stays in the socket for the next call."""
+        deadline = time.monotonic() + timeout_s
+        while (left := deadline - time.monotonic()) > 0:
+            self.sock.settimeout(left)
+            try:
+                data, self.peer = self.sock.recvfrom(65535)
+            except OSError:  # the timeout too
+                return None
+            for msg in self.mav.parse_buffer(data) or []:
+                if msg.get_type() != "BAD_DATA" and accept(msg):
+                    return msg
+        return None
 
     def send(self, msg) -> None:
         assert self.peer is not None
@@ -230,7 +247,8 @@ def bench_ack_latency(count: int) -> dict:
             "max_ms": max(latencies_ms, default=float("nan"))}
 
 
-def _ladder_arg(text: str) -> list[float]:
+def speedups_arg(text: str) -> list[float]:
+    """An argparse type: --speedup factors separated by commas, each > 0 and finite."""
     try:
         factors = [float(x) for x in text.split(",")]
     except ValueError:
@@ -244,7 +262,7 @@ def _ladder_arg(text: str) -> list[float]:
 def main(argv: list[str] | None = None) -> int:
     parser = OneLineErrorParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="shorter windows (about 30 s in all)")
-    parser.add_argument("--ladder", type=_ladder_arg, default="50,100,200,400,800,1600",
+    parser.add_argument("--ladder", type=speedups_arg, default="50,100,200,400,800,1600",
                         help="speedups to try, comma-separated")
     args = parser.parse_args(argv)
     window_s = 8.0 if args.quick else 20.0

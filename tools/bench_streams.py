@@ -15,7 +15,6 @@ seconds per wall second over the window) shows what a machine too slow for a fac
 
 from __future__ import annotations
 
-import argparse
 import os
 import socket
 import sys
@@ -24,8 +23,9 @@ from collections import Counter
 
 os.environ.setdefault("MAVLINK20", "1")
 
-# the same start and stop as the live benchmark's (tools/ is on sys.path when a tool runs as a script)
-from bench_live import start_boat, stop_boat  # noqa: E402
+# the same start, stop and --speedup list as the live benchmark's (tools/ is on sys.path when a tool runs
+# as a script)
+from bench_live import speedups_arg, start_boat, stop_boat  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2  # noqa: E402
 
 from mavsail.cli import OneLineErrorParser  # noqa: E402
@@ -87,20 +87,9 @@ def bench(speedup: float, window_s: float) -> dict:
             "said": [line for line in err.splitlines() if "sustain" in line]}
 
 
-def _speedups_arg(text: str) -> list[float]:
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"must be speedups separated by commas, e.g. 100,500; got {text!r}") from None
-    if not all(0 < v < float("inf") for v in values):
-        raise argparse.ArgumentTypeError(f"every speedup must be > 0 and finite, got {text!r}")
-    return values
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = OneLineErrorParser(description=__doc__.split("\n", 1)[0])
-    parser.add_argument("--speedups", type=_speedups_arg, default="100,500,1000",
+    parser.add_argument("--speedups", type=speedups_arg, default="100,500,1000",
                         help="the factors to measure, comma-separated (default 100,500,1000)")
     parser.add_argument("--window", type=float, default=6.0, help="wall seconds measured per factor (6)")
     args = parser.parse_args(argv)

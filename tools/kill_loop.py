@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import os
 import random
-import socket
 import subprocess
 import sys
 import tempfile
@@ -33,6 +32,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2  # noqa: E402
 REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
+
+from bench_live import Station  # noqa: E402  (tools/ is on sys.path when a tool runs as a script)
 
 from mavsail.cli import OneLineErrorParser  # noqa: E402
 from mavsail.shell.paramfile import load_params_file, load_state_file, mission_state_path  # noqa: E402
@@ -61,34 +62,6 @@ class Ledger:
         if name not in self.acked:
             return None
         return [self.acked[name], *self.since.get(name, [])]
-
-
-class Station:
-    def __init__(self) -> None:
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind(("127.0.0.1", 0))
-        self.port = self.sock.getsockname()[1]
-        self.mav = mavlink2.MAVLink(None, srcSystem=255, srcComponent=190)
-        self.mav.robust_parsing = True
-        self.boat: tuple[str, int] | None = None
-
-    def send(self, msg) -> None:
-        if self.boat is not None:
-            self.sock.sendto(msg.pack(self.mav), self.boat)
-
-    def recv(self, accept, timeout_s: float):
-        deadline = time.monotonic() + timeout_s
-        while (left := deadline - time.monotonic()) > 0:
-            self.sock.settimeout(left)
-            try:
-                data, sender = self.sock.recvfrom(65535)
-            except (TimeoutError, OSError):
-                return None
-            self.boat = sender
-            for msg in self.mav.parse_buffer(data) or []:
-                if msg.get_type() != "BAD_DATA" and accept(msg):
-                    return msg
-        return None
 
 
 def _set_param(station: Station, ledger: Ledger, rng: random.Random) -> None:
