@@ -26,7 +26,8 @@ def _tracked(under: str) -> list[str]:
 
 
 def test_every_data_file_in_the_package_is_declared_package_data():
-    globs = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]["mavsail"]
+    setuptools = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]
+    globs = setuptools["package-data"]["mavsail"]
     data = [path for path in _tracked("mavsail") if not path.endswith(".py")]
     assert data, "the package has data files (the sailing presets)"
     for path in data:
