@@ -54,6 +54,7 @@ from mavsail.shell.signing import (
     signing_key_from_passphrase,
     unix_to_ticks,
 )
+from mavsail.vehicle.packet import PacketEncoder
 
 logger = logging.getLogger(__name__)
 
@@ -138,6 +139,7 @@ class Link:
         self._down = FaultPipeline(stream=self.stream)
         self._up = FaultPipeline(stream=self.stream)
         self._codec = _new_codec(src_system)
+        self._encoder = PacketEncoder(self._codec)
         self._signing = SigningState()
         self._unencodable_logged: set[str] = set()
 
@@ -267,7 +269,7 @@ class Link:
         if self._signing.key is not None:
             self._codec.signing.timestamp = self._signing.next_outgoing()
         try:
-            data = msg.pack(self._codec)
+            data = self._encoder.encode(msg)  # msg.pack(self._codec)'s bytes, for less
         except Exception as exc:  # struct.error, TypeError, OverflowError...: whatever pack raises
             self.counters.tx_unencodable += 1
             name = msg.get_type()

@@ -1,11 +1,13 @@
 """Drive a vehicle in-process on a fake clock, every message round-tripped through real MAVLink 2 encoding.
 
-:class:`LockstepGcs` plays a ground station on one link: what it sends is packed by its own ``MAVLink`` codec
-and parsed by the vehicle side's, and what the vehicle sends back is packed with the vehicle's identity and
-decoded again from those bytes, CRC checked, exactly as over a socket but without one (each packet arrives
-whole, so :class:`~mavsail.vehicle.packet.PacketDecoder` decodes it at once into the message pymavlink's
-parser would give; a packet it does not take goes through that parser). Simulated time advances only when
-the caller says so (:meth:`LockstepGcs.run_until`), which makes protocol tests and users' CI deterministic.
+:class:`LockstepGcs` plays a ground station on one link: what it sends is packed with its own ``MAVLink``
+codec's identity and parsed by the vehicle side's parser, and what the vehicle sends back is packed with the
+vehicle's identity and decoded again from those bytes, CRC checked, exactly as over a socket but without
+one. Both directions pack with :class:`~mavsail.vehicle.packet.PacketEncoder` (the bytes pymavlink's
+``msg.pack`` gives, for less); each packet arrives whole, so
+:class:`~mavsail.vehicle.packet.PacketDecoder` decodes it at once into the message pymavlink's parser would
+give, and a packet it does not take goes through that parser. Simulated time advances only when the caller
+says so (:meth:`LockstepGcs.run_until`), which makes protocol tests and users' CI deterministic.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mavsail.vehicle.config import VehicleConfig
 from mavsail.vehicle.outbox import Outgoing
-from mavsail.vehicle.packet import PacketDecoder
+from mavsail.vehicle.packet import PacketDecoder, PacketEncoder
 from mavsail.vehicle.vehicle import Vehicle, after_reboot
 
 
@@ -54,9 +56,11 @@ class LockstepGcs:
         self._gcs_codec = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
         self._gcs_codec.robust_parsing = True
         self._gcs_decoder = PacketDecoder(self._gcs_codec)
+        self._gcs_encoder = PacketEncoder(self._gcs_codec)
         self._vehicle_rx = mavlink.MAVLink(None)
         self._vehicle_rx.robust_parsing = True
         self._vehicle_tx = mavlink.MAVLink(None, srcSystem=vehicle.sysid, srcComponent=1)
+        self._vehicle_encoder = PacketEncoder(self._vehicle_tx)
         #: every message received from the vehicle, in order, as ``(time_s, message)``
         self.received: list[tuple[float, Any]] = []
         #: messages the vehicle addressed to another link (not delivered to this ground station)
@@ -66,9 +70,8 @@ class LockstepGcs:
         got: list[Any] = []
         if not outgoing:
             return got
-        tx = self._vehicle_tx
-        tx.srcSystem = self.vehicle.sysid
-        codec = self._gcs_codec
+        self._vehicle_tx.srcSystem = self.vehicle.sysid
+        encode = self._vehicle_encoder.encode
         decode = self._gcs_decoder.decode
         received = self.received
         now_s = self.now_s
@@ -76,24 +79,20 @@ class LockstepGcs:
             if link is not None and link != self.link:
                 self.not_for_me.append((link, msg))
                 continue
-            data = msg.pack(tx)
+            data = encode(msg)
             parsed = decode(data)
-            if parsed is not None:
-                got.append(parsed)
-                received.append((now_s, parsed))
+            if parsed is None:  # not for the whole-packet decoder: pymavlink's parser, as over a socket
+                for parsed in self._gcs_codec.parse_buffer(data) or ():
+                    got.append(parsed)
+                    received.append((now_s, parsed))
                 continue
-            # what the whole-packet decoder leaves goes through pymavlink's byte parser, as parse_buffer
-            # would parse it
-            parsed = codec.parse_char(data)
-            while parsed is not None:
-                got.append(parsed)
-                received.append((now_s, parsed))
-                parsed = codec.parse_char(b"") if codec.buf_len() else None
+            got.append(parsed)
+            received.append((now_s, parsed))
         return got
 
     def send(self, msg: Any) -> list[Any]:
         """Send one message now; return the vehicle's replies (decoded)."""
-        data = msg.pack(self._gcs_codec)
+        data = self._gcs_encoder.encode(msg)
         return self._receive_all(self._vehicle_rx.parse_buffer(data) or [])
 
     def _receive_all(self, parsed: list[Any]) -> list[Any]:
