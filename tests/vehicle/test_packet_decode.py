@@ -3,7 +3,8 @@
 Every message type of the dialect (so every one the boat sends) is packed with random payloads (of the full
 size, trimmed as MAVLink 2 trims trailing zeros, shorter, and longer than the type knows) and decoded both
 ways; the two messages must have the same class and the same attributes in the same order, with values of
-the same types and the same bits (NaNs included), header and buffers too. Packets pymavlink would not
+the same types and the same bits (NaNs included), header and buffers too, and two messages decoded from one
+packet share no header, buffer or list (they share only what pymavlink's share). Packets pymavlink would not
 decode cleanly (corrupted, signed, MAVLink 1, unknown id, cut short or followed by more bytes) are left to
 pymavlink. The lockstep ground station takes every packet of an armed, streaming boat on the fast path, and
 each message it received is what pymavlink's parser makes of the same bytes.
@@ -147,3 +148,30 @@ def test_the_crc_without_fastcrc_is_pymavlinks_own():
     expected = M.x25crc(data).crc
     assert _crc16(data, 0xFFFF) == expected
     assert _crc16(data[100:], _crc16(data[:100], 0xFFFF)) == expected
+
+
+_MUTABLE = (list, bytearray, dict, M.MAVLink_header)
+
+
+@pytest.mark.parametrize("msg_id", sorted(M.mavlink_map))
+def test_two_decoded_messages_share_only_what_pymavlinks_share(msg_id: int):
+    """Built without the class's __init__, each message still has its own header, buffers and array
+    lists; what pymavlink's messages share (the class's field names) is shared the same way."""
+    cls = M.mavlink_map[msg_id]
+    rng = random.Random(msg_id)
+    packet = _packet(msg_id, bytes(rng.getrandbits(8) for _ in range(cls.unpacker.size)))
+    theirs = [_pymavlink(packet), _pymavlink(packet)]
+    if isinstance(theirs[0], M.MAVLink_bad_data):
+        return
+    decoder = PacketDecoder(M.MAVLink(None))
+    ours = [decoder.decode(packet), decoder.decode(packet)]
+    for name, value in vars(theirs[0]).items():
+        if isinstance(value, _MUTABLE):
+            shared = value is getattr(theirs[1], name)
+            assert (getattr(ours[0], name) is getattr(ours[1], name)) == shared, (cls.msgname, name)
+            if not shared and isinstance(value, list):
+                getattr(ours[0], name).append("changed")
+                assert getattr(ours[1], name) == value, (cls.msgname, name)
+    ours[0].get_header().seq += 1
+    assert ours[1].get_header().seq == theirs[1].get_header().seq
+    assert _attributes(ours[1]) == _attributes(theirs[1])
