@@ -63,15 +63,14 @@ _HEADER_ATTRIBUTES = tuple(vars(mavlink.MAVLink_header(0)))
 def _header_source(values: dict[str, str], refill: bool = False) -> str:
     """Source lines binding ``header`` to a new ``MAVLink_header`` whose attributes are ``values`` (their
     Python expressions), made as its constructor makes it but without the call. With ``refill``, the
-    header ``msg`` has is filled in instead when nothing else refers to it: no one can tell it from a new
-    one, and it costs less."""
+    header already in ``header`` (the message's) is filled in instead when nothing else refers to it: no
+    one can tell it from a new one, and it costs less."""
     if set(values) != set(_HEADER_ATTRIBUTES):  # a pymavlink whose header has other attributes
         keywords = ", ".join(f"{name}={value}" for name, value in values.items())
         return f"    header = MAVLink_header({keywords})\n"
     lines = ["    header = new(MAVLink_header)"]
     if refill:
-        lines = ["    header = msg._header",
-                 "    if type(header) is not MAVLink_header or getrefcount(header) != unshared:",
+        lines = ["    if type(header) is not MAVLink_header or getrefcount(header) != unshared:",
                  "        header = new(MAVLink_header)"]
     lines += [f"    header.{name} = {values[name]}" for name in _HEADER_ATTRIBUTES]
     return "\n".join(lines) + "\n"
@@ -174,12 +173,13 @@ def _by_pymavlink(msg: Any, codec: mavlink.MAVLink) -> bytes:
 _ENCODE_SOURCE = '''
 def encode(msg, codec):
     payload = pack_payload({arguments})
-    body = payload.rstrip(b"\\x00") or payload[:1]
+    body = payload if payload[-1] else payload.rstrip(b"\\x00") or payload[:1]
     mlen = len(body)
     seq = codec.seq
     src_system = codec.srcSystem
     src_component = codec.srcComponent
-    msg_id = msg._header.msgId
+    header = msg._header
+    msg_id = header.msgId
     tail = pack_tail(mlen, 0, 0, seq, src_system, src_component, msg_id & 0xFFFF, msg_id >> 16) + body
     crc = crc16(tail + crc_extra, 0xFFFF)
     packet = marker + tail + pack_crc(crc)
@@ -269,7 +269,8 @@ def decode(packet, n):
     crc = packet[n - 2] | packet[n - 1] << 8
     if crc16(covered + crc_extra, 0xFFFF) != crc:
         return None
-    unpacked = unpack_from(covered + padding, 9)  # the payload zero-padded (or cut) to the message's size
+    # the payload zero-padded (or cut) to the message's size
+    unpacked = unpack_from(covered if n >= untrimmed else covered + padding, 9)
     msgbuf = bytearray(packet)
 {header}    msg = new(cls)
 {attributes}
@@ -330,7 +331,8 @@ def _make_decoder(layout: _Layout) -> Callable[[bytes, int], Any]:
     source = _DECODE_SOURCE.format(header=header, attributes=assignments)
     return _compile(source, "decode", {"msgname": cls.msgname, "cls": cls, "crc16": _crc,
                                        "crc_extra": layout.crc_extra, "unpack_from": cls.unpacker.unpack_from,
-                                       "padding": bytes(layout.size), **constants})
+                                       "padding": bytes(layout.size),
+                                       "untrimmed": _MIN_PACKET_LEN + layout.size, **constants})
 
 
 def _calling_decoder(layout: _Layout) -> Callable[[bytes, int], Any]:
@@ -384,7 +386,8 @@ class PacketDecoder:
         if n < _MIN_PACKET_LEN or packet[0] != _MARKER or packet[2] != 0 or packet[1] + _MIN_PACKET_LEN != n:
             return None
         parser = self.parser
-        if parser.signing.secret_key is not None or parser.callback is not None or parser.buf_len():
+        if parser.signing.secret_key is not None or parser.callback is not None or (
+                len(parser.buf) != parser.buf_index):  # its buf_len(), inline: bytes it holds
             return None
         msg_id = packet[7] | packet[8] << 8 | packet[9] << 16
         decode = _DECODERS.get(msg_id) or _decoder(msg_id)
