@@ -1,12 +1,15 @@
 """Benchmark: one hour of simulated sailing in lockstep with the default telemetry streams, timed.
 
 What a user's CI pays for a one-hour mission test: :class:`mavsail.testing.Lockstep` (the vehicle, a ground
-station on link 0, every message packed by pymavlink and decoded from its bytes, CRC checked, as over a
+station on link 0, every message packed into MAVLink 2 bytes and decoded from them, CRC checked, as over a
 socket), the boat armed in GUIDED holding a heading, simulated time advanced by the script alone. Every
-message is decoded as it arrives (nothing is decoded lazily). Prints the wall and CPU time and their ratios
-to the 5 s target (below 1 meets it), and the time per message of pymavlink's pack, of its byte parser and
-of the lockstep's whole-packet decoder, measured in the same run: on a shared, loaded machine the CPU figure
-and those floors tell a slow machine from a slow run::
+message is packed by :class:`~mavsail.vehicle.packet.PacketEncoder` (the bytes and message state
+pymavlink's ``msg.pack`` gives, tested byte for byte against it over every message type of the dialect) and
+decoded as it arrives by :class:`~mavsail.vehicle.packet.PacketDecoder` (the message object pymavlink's
+parser gives, tested attribute for attribute); nothing is decoded lazily. Prints the wall and CPU time and
+their ratios to the 5 s target (below 1 meets it), and the time per message of the lockstep's packer and
+decoder next to pymavlink's pack and byte parser, measured in the same run: on a shared, loaded machine
+the CPU figure and those floors tell a slow machine from a slow run::
 
     python tools/bench_lockstep.py [--sim-s 3600] [--tlog FILE] [--repeats 1]
 
@@ -23,7 +26,7 @@ from pathlib import Path
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mavsail.testing import Lockstep
-from mavsail.vehicle.packet import PacketDecoder
+from mavsail.vehicle.packet import PacketDecoder, PacketEncoder
 
 TARGET_WALL_S = 5.0
 ROVER_GUIDED = 15
@@ -47,22 +50,26 @@ def run_once(sim_s: float, tlog: Path | None) -> tuple[float, float, int]:
     return time.perf_counter() - start, time.process_time() - start_cpu, count
 
 
-def per_message_us(n: int = 20000) -> tuple[float, float, float]:
-    """CPU microseconds, here and now, to pack one ATTITUDE with pymavlink, to parse it with pymavlink's byte
-    parser and to decode it with the lockstep's :class:`~mavsail.vehicle.packet.PacketDecoder`: the round
-    trip's floor per message (the hour carries about 141,000)."""
+def per_message_us(n: int = 20000) -> dict[str, float]:
+    """CPU microseconds, here and now, to pack one ATTITUDE with pymavlink and with the lockstep's
+    :class:`~mavsail.vehicle.packet.PacketEncoder`, and to decode its bytes with pymavlink's byte parser and
+    with the lockstep's :class:`~mavsail.vehicle.packet.PacketDecoder`: the round trip's floor per message
+    (the hour carries about 141,000)."""
     tx = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
     msg = mavlink.MAVLink_attitude_message(1000, 0.0, 0.0, 1.0, 0.0, 0.0, 0.1)
     data = msg.pack(tx)
     rx = mavlink.MAVLink(None)
+    encode = PacketEncoder(tx).encode
     decode = PacketDecoder(mavlink.MAVLink(None)).decode
-    out = []
-    for work in (lambda: msg.pack(tx), lambda: rx.parse_char(data), lambda: decode(data)):
+    work = {"pymavlink pack": lambda: msg.pack(tx), "lockstep pack": lambda: encode(msg),
+            "pymavlink parse": lambda: rx.parse_char(data), "lockstep decode": lambda: decode(data)}
+    out = {}
+    for name, step in work.items():
         start_cpu = time.process_time()
         for _ in range(n):
-            work()
-        out.append((time.process_time() - start_cpu) / n * 1e6)
-    return out[0], out[1], out[2]
+            step()
+        out[name] = (time.process_time() - start_cpu) / n * 1e6
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -81,9 +88,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"one hour would take {seconds * per_hour:.2f} s {label}: {ratio:.2f} x the "
               f"{TARGET_WALL_S:g} s "
               f"target ({'met' if ratio <= 1.0 else 'NOT met'})")
-    pack_us, parse_us, decode_us = per_message_us()
-    print(f"on this machine now, per message: pymavlink pack {pack_us:.1f} us, pymavlink parse "
-          f"{parse_us:.1f} us, lockstep decode {decode_us:.1f} us CPU")
+    floors = per_message_us()
+    print("on this machine now, CPU per message: "
+          + ", ".join(f"{name} {us:.1f} us" for name, us in floors.items()))
     return 0
 
 
