@@ -11,7 +11,9 @@ extra) that does its whole packet at once. Both are compared with pymavlink, mes
 over the whole dialect (``tests/vehicle/test_packet_encode.py``, ``tests/vehicle/test_packet_decode.py``).
 
 :class:`PacketEncoder` gives the bytes ``msg.pack(codec)`` gives, and leaves the message as pack leaves it
-(its header, payload, buffer and CRC), for an unsigned MAVLink 2 codec and a message class of the dialect.
+(its header, payload, buffer and CRC), for an unsigned MAVLink 2 codec and a message class of the dialect;
+where pack makes a new header, it fills in the message's own when nothing else refers to that one (no one
+can tell the two apart), else makes a new one too.
 Anything else (signing on, MAVLink 1, a class it does not know, a value the struct refuses) goes to
 pymavlink's own pack, which answers (or raises) as it always did.
 
@@ -207,7 +209,7 @@ def _pack_arguments(cls: Any, sample: Any) -> str:
 def _make_encoder(cls: Any) -> Callable[[Any, mavlink.MAVLink], bytes]:
     """The generated encoder of ``cls``, checked once against pymavlink's pack; pymavlink's pack for a class
     that is not the dialect's own or that the generated one does not pack as pymavlink does."""
-    if mavlink.mavlink_map.get(getattr(cls, "id", None)) is not cls:
+    if mavlink.mavlink_map.get(getattr(cls, "id", None)) is not cls:  # a subclass, another dialect's
         return _by_pymavlink
     layout = _layout(cls)
     sample = layout.sample()
@@ -297,8 +299,8 @@ def _attributes(layout: _Layout) -> tuple[dict[str, str], dict[str, Any]] | None
             fields[id(arguments[i])] = f"unpacked[{tip}]{cut}"
         else:
             fields[id(arguments[i])] = f"list(unpacked[{tip}:{tip + length}])"
-    decoded = {"_header": "header", "_payload": "msgbuf[6:n - 2]", "_msgbuf": "msgbuf", "_crc": "crc",
-               "_signed": "False"}
+    decoded = {"_header": "header", "_msgbuf": "msgbuf", "_crc": "crc", "_signed": "False",
+               "_payload": "msgbuf[6:n - 2]"}  # sic: pymavlink's decode takes the payload from byte 6
     values: dict[str, str] = {}
     constants: dict[str, Any] = {}
     for name, value in made.items():

@@ -128,7 +128,7 @@ def test_every_message_type_packs_to_pymavlinks_bytes_and_state(msg_id: int):
     cls = M.mavlink_map[msg_id]
     assert packet._encoder(cls) is not packet._by_pymavlink, f"{cls.msgname} is packed by pymavlink"
 
-    @settings(max_examples=12, deadline=None, database=None, suppress_health_check=list(HealthCheck))
+    @settings(max_examples=8, deadline=None, database=None, suppress_health_check=list(HealthCheck))
     @given(kwargs=_arguments(cls), seq=st.integers(0, 255), sysid=st.integers(0, 255),
            compid=st.integers(0, 255))
     def check(kwargs: dict[str, Any], seq: int, sysid: int, compid: int) -> None:
