@@ -11,9 +11,8 @@ extra) that does its whole packet at once. Both are compared with pymavlink, mes
 over the whole dialect (``tests/vehicle/test_packet_encode.py``, ``tests/vehicle/test_packet_decode.py``).
 
 :class:`PacketEncoder` gives the bytes ``msg.pack(codec)`` gives, and leaves the message as pack leaves it
-(its header, payload, buffer and CRC), for an unsigned MAVLink 2 codec and a message class of the dialect;
-where pack makes a new header, it fills in the message's own when nothing else refers to that one (no one
-can tell the two apart), else makes a new one too.
+(a new header, its payload, buffer and CRC), for an unsigned MAVLink 2 codec and a message class of the
+dialect.
 Anything else (signing on, MAVLink 1, a class it does not know, a value the struct refuses) goes to
 pymavlink's own pack, which answers (or raises) as it always did.
 
@@ -33,7 +32,6 @@ from __future__ import annotations
 
 import operator
 import struct
-import sys
 from collections.abc import Callable
 from typing import Any
 
@@ -62,32 +60,15 @@ _crc = mavlink.mcrf4xx if mavlink.mcrf4xx is not None else _crc16
 _HEADER_ATTRIBUTES = tuple(vars(mavlink.MAVLink_header(0)))
 
 
-def _header_source(values: dict[str, str], refill: bool = False) -> str:
+def _header_source(values: dict[str, str]) -> str:
     """Source lines binding ``header`` to a new ``MAVLink_header`` whose attributes are ``values`` (their
-    Python expressions), made as its constructor makes it but without the call. With ``refill``, the
-    header already in ``header`` (the message's) is filled in instead when nothing else refers to it: no
-    one can tell it from a new one, and it costs less."""
+    Python expressions), made as its constructor makes it but without the call."""
     if set(values) != set(_HEADER_ATTRIBUTES):  # a pymavlink whose header has other attributes
         keywords = ", ".join(f"{name}={value}" for name, value in values.items())
         return f"    header = MAVLink_header({keywords})\n"
     lines = ["    header = new(MAVLink_header)"]
-    if refill:
-        lines = ["    if type(header) is not MAVLink_header or getrefcount(header) != unshared:",
-                 "        header = new(MAVLink_header)"]
     lines += [f"    header.{name} = {values[name]}" for name in _HEADER_ATTRIBUTES]
     return "\n".join(lines) + "\n"
-
-
-def _own_header_refcount(msg: Any) -> int:
-    """What ``getrefcount`` says of a message's header that only the message refers to, read as the
-    generated encoder reads it (a local name bound to it)."""
-    header = msg._header
-    return _getrefcount(header)
-
-
-#: an interpreter without reference counts (not CPython) refills no header: a count of 0 never matches
-_getrefcount: Callable[[Any], int] = getattr(sys, "getrefcount", lambda obj: 0)
-_UNSHARED = _own_header_refcount(mavlink.MAVLink_heartbeat_message(0, 0, 0, 0, 0, 0)) or -1
 
 
 def _compile(source: str, name: str, namespace: dict[str, Any]) -> Callable[..., Any]:
@@ -180,8 +161,7 @@ def encode(msg, codec):
     seq = codec.seq
     src_system = codec.srcSystem
     src_component = codec.srcComponent
-    header = msg._header
-    msg_id = header.msgId
+    msg_id = msg._header.msgId
     tail = pack_tail(mlen, 0, 0, seq, src_system, src_component, msg_id & 0xFFFF, msg_id >> 16) + body
     crc = crc16(tail + crc_extra, 0xFFFF)
     packet = marker + tail + pack_crc(crc)
@@ -217,12 +197,12 @@ def _make_encoder(cls: Any) -> Callable[[Any, mavlink.MAVLink], bytes]:
         return _by_pymavlink
     header = _header_source({"mlen": "mlen", "seq": "seq", "srcSystem": "src_system",
                              "srcComponent": "src_component", "msgId": "msg_id", "incompat_flags": "0",
-                             "compat_flags": "0"}, refill=True)
+                             "compat_flags": "0"})
     source = _ENCODE_SOURCE.format(arguments=_pack_arguments(cls, sample), header=header)
     encode = _compile(source, "encode", {
         "msgname": cls.msgname, "pack_payload": cls.unpacker.pack, "pack_tail": _HEADER_TAIL.pack,
-        "crc16": _crc, "crc_extra": bytes([cls.crc_extra]), "pack_crc": _CRC.pack, "marker": bytes([_MARKER]),
-        "getrefcount": _getrefcount, "unshared": _UNSHARED})
+        "crc16": _crc, "crc_extra": bytes([cls.crc_extra]), "pack_crc": _CRC.pack,
+        "marker": bytes([_MARKER])})
     probe = mavlink.MAVLink(None, srcSystem=2, srcComponent=3)
     probe.seq = 1
     try:
