@@ -10,21 +10,29 @@ counter-clockwise (y1 rises). Names carry the convention: ``rudder_left_deg``.
 
 from __future__ import annotations
 
-import math
+from math import fmod
+
+# fmod is exact, so only a negative remainder needs the turn added, and only that sum can round up to 360.
 
 
 def wrap_360(deg: float) -> float:
     """Return ``deg`` wrapped into [0, 360)."""
-    out = math.fmod(deg, 360.0)
+    out = fmod(deg, 360.0)
     if out < 0.0:
         out += 360.0
-    # fmod(-1e-18, 360) + 360 rounds to 360.0 exactly
-    return 0.0 if out >= 360.0 else out
+        if out >= 360.0:  # fmod(-1e-18, 360) + 360 rounds to 360.0 exactly
+            return 0.0
+    return out
 
 
 def wrap_180(deg: float) -> float:
-    """Return ``deg`` wrapped into [-180, 180): the signed short way round."""
-    return wrap_360(deg + 180.0) - 180.0
+    """Return ``deg`` wrapped into [-180, 180): the signed short way round (``wrap_360(deg + 180) - 180``)."""
+    out = fmod(deg + 180.0, 360.0)
+    if out < 0.0:
+        out += 360.0
+        if out >= 360.0:
+            return -180.0
+    return out - 180.0
 
 
 def y1_wfn_to_heading_cw_deg(y1_wfn_deg: float) -> float:
