@@ -220,6 +220,45 @@ class SailingBoatModel:
         """Surge speed through the water now, m/s (``state.speed_through_water_m_s`` without the state)."""
         return self._u
 
+    # the fields of ``state`` a caller reads every tick, each without building the state (the same numbers)
+    @property
+    def heading_cw_deg(self) -> float:
+        """Compass heading now, degrees in [0, 360)."""
+        return y1_wfn_to_heading_cw_deg(self._y1)
+
+    @property
+    def rudder_left_deg(self) -> float:
+        """The rudder's angle now, degrees, positive left."""
+        return self._rud
+
+    @property
+    def awa_deg(self) -> float:
+        """Apparent wind angle at the last step, degrees, positive over starboard."""
+        return self._env[3]
+
+    @property
+    def roll_deg(self) -> float:
+        """Roll (heel) at the last step, degrees, positive to starboard."""
+        return self._env[1] / _DEG
+
+    @property
+    def heel_deg(self) -> float:
+        """Heel at the last step, degrees (>= 0)."""
+        return abs(self._env[1]) / _DEG
+
+    @property
+    def sog_m_s(self) -> float:
+        """Speed over the ground, m/s."""
+        return hypot(self._vn, self._ve)
+
+    @property
+    def cog_cw_deg(self) -> float:
+        """Course over the ground, compass degrees in [0, 360) (the heading when not moving)."""
+        vn, ve = self._vn, self._ve
+        if vn != 0.0 or ve != 0.0:
+            return wrap_360(atan2(ve, vn) / _DEG)
+        return y1_wfn_to_heading_cw_deg(self._y1)
+
     # ------------------------------------------------------------------ physics
     def _coeffs(self, attack_deg: float) -> tuple[float, float]:
         """Sail lift and drag coefficients at an angle of attack (deg, >= 0)."""
@@ -433,8 +472,6 @@ class SailingBoatModel:
         v = self._v
         boom, roll, aws, awa, tws, twd, twa, up, eta = self._env
         lee = atan2(v, abs(u)) / _DEG if (u != 0.0 or v != 0.0) else 0.0
-        hdg = y1_wfn_to_heading_cw_deg(self._y1)
-        vn, ve = self._vn, self._ve
-        cog = wrap_360(atan2(ve, vn) / _DEG) if (vn != 0.0 or ve != 0.0) else hdg
-        return SailState(self._t, self._n, self._e, hdg, -self._r, self._rud, boom, u, lee, hypot(vn, ve),
-                         cog, abs(roll) / _DEG, roll / _DEG, aws, awa, tws, twd, twa, up, eta)
+        return SailState(self._t, self._n, self._e, self.heading_cw_deg, -self._r, self._rud, boom, u, lee,
+                         self.sog_m_s, self.cog_cw_deg, self.heel_deg, self.roll_deg, aws, awa, tws, twd, twa,
+                         up, eta)

@@ -201,32 +201,37 @@ class SailingPhysics:
 
     @property
     def rudder_left_deg(self) -> float:
-        return self.boat.state.rudder_left_deg
+        return self.boat.rudder_left_deg
 
     @property
     def speed_m_s(self) -> float:
         return self.boat.speed_through_water_m_s
 
     def ground_velocity_ne_m_s(self) -> tuple[float, float]:
-        st = self.boat.state
-        h = math.radians(st.cog_cw_deg)
-        return st.sog_m_s * math.cos(h), st.sog_m_s * math.sin(h)
+        boat = self.boat
+        h = math.radians(boat.cog_cw_deg)
+        sog = boat.sog_m_s
+        return sog * math.cos(h), sog * math.sin(h)
 
     def ground_speed_m_s(self) -> float:
-        return self.boat.state.sog_m_s
+        return self.boat.sog_m_s
 
     def course_cw_deg(self) -> float:
-        return self.boat.state.cog_cw_deg
+        return self.boat.cog_cw_deg
 
     def roll_deg(self) -> float:
-        return self.boat.state.roll_deg
+        return self.boat.roll_deg
 
     def run(self, n: int, setpoint_wfn_deg: float | None, rudder_left_deg: float) -> None:
         boat = self.boat
         if setpoint_wfn_deg is not None:
             error = setpoint_wfn_deg - boat.y1_wfn_deg
             speed = boat.speed_through_water_m_s
-            rudder_left_deg = SAIL_HELM_GAIN * error - self.helm_damping_s(speed) * boat.rate_wfn_deg_s
+            # helm_damping_s(speed), inline (50 times a second)
+            speed_abs = abs(speed)
+            damping = self._damping_m / (SAIL_HELM_MIN_SPEED_M_S if SAIL_HELM_MIN_SPEED_M_S > speed_abs
+                                         else speed_abs)
+            rudder_left_deg = SAIL_HELM_GAIN * error - damping * boat.rate_wfn_deg_s
             if speed < 0.0:
                 rudder_left_deg = -rudder_left_deg  # going astern (in irons) the rudder works the other way
         boat.advance_steps(n, self.dt_s, rudder_left_deg, self.sheet_deg)

@@ -38,6 +38,8 @@ MAINSAIL_CHANNEL = 4
 #: sheet eased per degree of heel above SAIL_HEEL_MAX
 HEEL_EASE_DEG_PER_DEG = 2.0
 _LEG_ACTIVITIES = (Activity.MISSION, Activity.RTL, Activity.GUIDED)
+_HOLD = MODE["HOLD"]
+_GUIDED = MODE["GUIDED"]
 
 
 class Sailor:
@@ -52,6 +54,10 @@ class Sailor:
         #: the heading the helm steers now (NAV_CONTROLLER_OUTPUT's nav_bearing), None before the first
         self.sailed_cw_deg: float | None = None
         self._course_key: Any = None
+        #: (SAIL_ANGLE_MIN, SAIL_ANGLE_MAX in order, SAIL_ANGLE_IDEAL, SAIL_HEEL_MAX): read once a change,
+        #: not four times a tick
+        self._trim_params = (0.0, 0.0, 0.0, 0.0)
+        self._read_trim_params()
         core.param_listeners.append(self._on_param)
 
     def _helm_params(self) -> SailParams:
@@ -79,6 +85,7 @@ class Sailor:
             self.physics.set_current(core.param("SIM_CURRENT_DIR"), core.param("SIM_CURRENT_SPD"))
         if name.startswith("SAIL_") or name == "SIM_WIND_SPD":
             self.helm.params = self._helm_params()
+            self._read_trim_params()
 
     # --- the wind -----------------------------------------------------------------------------------------
     def water_wind(self) -> tuple[float, float]:
@@ -87,53 +94,61 @@ class Sailor:
         return wind_over_water(wind.direction_from_deg, wind.speed_m_s, wind.current_north_east_m_s)
 
     # --- the sail -----------------------------------------------------------------------------------------
-    def trim(self) -> None:
-        """Set the mainsheet for the apparent wind now (relaxed in HOLD) and its output's PWM."""
+    def _read_trim_params(self) -> None:
         core = self.core
         lo, hi = core.param("SAIL_ANGLE_MIN"), core.param("SAIL_ANGLE_MAX")
         if hi < lo:
             lo, hi = hi, lo
-        st = self.physics.state
-        if core.mode.number == MODE["HOLD"]:
+        self._trim_params = (lo, hi, core.param("SAIL_ANGLE_IDEAL"), core.param("SAIL_HEEL_MAX"))
+
+    def trim(self) -> None:
+        """Set the mainsheet for the apparent wind now (relaxed in HOLD) and its output's PWM."""
+        lo, hi, ideal, heel_max = self._trim_params
+        boat = self.physics.boat
+        if self.core.mode.number == _HOLD:
             sheet = hi
         else:
-            sheet = abs(st.awa_deg) - core.param("SAIL_ANGLE_IDEAL")
-            heel_max = core.param("SAIL_HEEL_MAX")
-            if heel_max > 0.0 and st.heel_deg > heel_max:
-                sheet += HEEL_EASE_DEG_PER_DEG * (st.heel_deg - heel_max)
+            sheet = abs(boat.awa_deg) - ideal
+            if heel_max > 0.0:
+                heel = boat.heel_deg
+                if heel > heel_max:
+                    sheet += HEEL_EASE_DEG_PER_DEG * (heel - heel_max)
             sheet = min(hi, max(lo, sheet))
         self.physics.sheet_deg = sheet
         out_fraction = 0.0 if hi == lo else (sheet - lo) / (hi - lo)
-        core.servo_pwm[MAINSAIL_CHANNEL] = int(round(1000 + 1000 * out_fraction))
+        self.core.servo_pwm[MAINSAIL_CHANNEL] = int(round(1000 + 1000 * out_fraction))
 
     # --- the helm -----------------------------------------------------------------------------------------
     def _course(self, desired_cw_deg: float) -> Course:
         core = self.core
         nav = core.navigator
-        leg = nav.leg_bearing_cw_deg
-        if core.mode.autopilot and nav.activity in _LEG_ACTIVITIES and leg is not None:
-            out = nav.last_output
-            vn, ve = self.physics.ground_velocity_ne_m_s()
-            rate = -vn * math.sin(math.radians(leg)) + ve * math.cos(math.radians(leg))
-            return Course(desired_cw_deg, out.target_bearing_deg, out.xtrack_error_m, leg, rate)
-        return Course(desired_cw_deg, announce=core.mode.number == MODE["GUIDED"])
+        mode = core.mode
+        if mode.autopilot and nav.activity in _LEG_ACTIVITIES:
+            leg = nav.leg_bearing_cw_deg
+            if leg is not None:
+                out = nav.last_output
+                vn, ve = self.physics.ground_velocity_ne_m_s()
+                rate = -vn * math.sin(math.radians(leg)) + ve * math.cos(math.radians(leg))
+                return Course(desired_cw_deg, out.target_bearing_deg, out.xtrack_error_m, leg, rate)
+        return Course(desired_cw_deg, announce=mode.number == _GUIDED)
 
     def steer(self, t_s: float, setpoint_wfn_deg: float) -> float:
         """The set point (paper frame) that sails the mode's ``setpoint_wfn_deg`` in the wind now."""
         core = self.core
-        desired = angles.y1_wfn_to_heading_cw_deg(setpoint_wfn_deg)
-        course = self._course(desired)
-        key = (core.mode.number, core.navigator.activity, core.navigator.current_seq,
-               course.target_bearing_cw_deg is None)
+        helm = self.helm
+        nav = core.navigator
+        course = self._course(angles.y1_wfn_to_heading_cw_deg(setpoint_wfn_deg))
+        key = (core.mode.number, nav.activity, nav.current_seq, course.target_bearing_cw_deg is None)
         if key != self._course_key:
             self._course_key = key
-            self.helm.reset()
+            helm.reset()
         twd, tws = self.water_wind()
-        heading = self.helm.heading(t_s, course, core.state.heading_cw_deg, twd, tws)
-        for warning, text in self.helm.texts:
-            severity = mavlink.MAV_SEVERITY_WARNING if warning else mavlink.MAV_SEVERITY_INFO
-            core.outbox.statustext(severity, text)
-        self.helm.texts.clear()
+        heading = helm.heading(t_s, course, core.state.heading_cw_deg, twd, tws)
+        if helm.texts:
+            for warning, text in helm.texts:
+                severity = mavlink.MAV_SEVERITY_WARNING if warning else mavlink.MAV_SEVERITY_INFO
+                core.outbox.statustext(severity, text)
+            helm.texts.clear()
         self.sailed_cw_deg = heading
         return core.state.setpoint_for_heading_cw_deg(heading)
 

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from mavsail.angles import wrap_180, wrap_360
 
@@ -72,9 +73,9 @@ class SailParams:
     run_angle_deg: float = 180.0
 
 
-@dataclass(frozen=True)
-class Course:
-    """What the helm is asked: the course wanted and, on a leg, the bearing to its end and the xtrack."""
+class Course(NamedTuple):
+    """What the helm is asked: the course wanted and, on a leg, the bearing to its end and the xtrack (a
+    tuple, built every tick: quicker than a frozen dataclass)."""
 
     desired_cw_deg: float
     target_bearing_cw_deg: float | None = None  # None: no leg (a heading, a circle)
