@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import bisect
 import math
+from bisect import bisect_right
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -55,16 +56,17 @@ class _Column:
             u = (twa_deg - self.irons_deg) / h
             u2 = u * u
             return self.speed_kn[0] * (3.0 * u2 - 2.0 * u2 * u) + self.slope_kn_deg[0] * h * (u2 * u - u2)
-        i = bisect.bisect_right(a, twa_deg) - 1
-        if i >= len(a) - 1:
+        i = bisect_right(a, twa_deg)
+        if i >= len(a):
             return self.speed_kn[-1]
-        h = a[i + 1] - a[i]
-        u = (twa_deg - a[i]) / h
+        a_lo = a[i - 1]
+        h = a[i] - a_lo
+        u = (twa_deg - a_lo) / h
         u2 = u * u
         u3 = u2 * u
         v, m = self.speed_kn, self.slope_kn_deg
-        return ((2.0 * u3 - 3.0 * u2 + 1.0) * v[i] + (u3 - 2.0 * u2 + u) * h * m[i]
-                + (3.0 * u2 - 2.0 * u3) * v[i + 1] + (u3 - u2) * h * m[i + 1])
+        return ((2.0 * u3 - 3.0 * u2 + 1.0) * v[i - 1] + (u3 - 2.0 * u2 + u) * h * m[i - 1]
+                + (3.0 * u2 - 2.0 * u3) * v[i] + (u3 - u2) * h * m[i])
 
 
 def _monotone_slopes(x: Sequence[float], y: Sequence[float]) -> list[float]:

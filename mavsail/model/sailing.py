@@ -298,19 +298,6 @@ class SailingBoatModel:
         eta = drive / ref if ref > 1e-9 and drive > 0.0 else 0.0
         return boom, (1.0 if eta > 1.0 else eta), cl * cb + cd * sb
 
-    def _lateral(self, side_coeff: float, aws: float, u: float) -> tuple[float, float]:
-        """(heel rad >= 0, leeward drift m/s >= 0) from the sail's side force."""
-        f_raw = self._q_sail * side_coeff * aws * aws
-        if f_raw <= 0.0:
-            return 0.0, 0.0
-        pm = self._phi_max
-        phi = pm * tanh(atan(f_raw * self._arm / self._rm) / pm)
-        f = self._rm * tan(phi) / self._arm  # the side force that heel leaves (the crew depowers above it)
-        au = self._a_lat * abs(u)
-        c = self._c_lat
-        v = (-au + sqrt(au * au + 4.0 * c * f / self._q_lat)) / (2.0 * c)
-        return phi, v
-
     def step(self, dt_s: float, rudder_left_deg: float, sheet_deg: float = 0.0) -> SailState:
         """Advance ``dt_s`` with the rudder commanded to ``rudder_left_deg`` and the sheet at ``sheet_deg``.
 
@@ -323,22 +310,14 @@ class SailingBoatModel:
 
     def advance(self, dt_s: float, rudder_left_deg: float, sheet_deg: float = 0.0) -> None:
         """``step`` without building the state (it is built when ``state`` is next read)."""
-        self._step(*self._checked(dt_s, rudder_left_deg, sheet_deg))
-        self._state_cache = None
+        self.advance_steps(1, dt_s, rudder_left_deg, sheet_deg)
 
     def advance_steps(self, n: int, dt_s: float, rudder_left_deg: float, sheet_deg: float = 0.0) -> None:
         """``n`` calls of ``advance`` with the same commands (the live loop's chunk between two guidance
-        ticks), checked once: the same arithmetic, bit for bit."""
+        ticks), checked once: the same arithmetic, bit for bit. ParameterError for a bad count, a step
+        that is not > 0 or a command that is not finite; the rudder command is held within its stop."""
         if not (isinstance(n, int) and n >= 0):
             raise ParameterError(f"advance_steps needs a step count n >= 0, got {n!r}")
-        dt, cmd, sheet = self._checked(dt_s, rudder_left_deg, sheet_deg)
-        step = self._step
-        for _ in range(n):
-            step(dt, cmd, sheet)
-        self._state_cache = None
-
-    def _checked(self, dt_s: float, rudder_left_deg: float, sheet_deg: float) -> tuple[float, float, float]:
-        """(dt, the rudder command within its stop, the sheet) as plain floats, or ParameterError."""
         if not (dt_s > 0.0 and dt_s - dt_s == 0.0 and rudder_left_deg - rudder_left_deg == 0.0
                 and sheet_deg - sheet_deg == 0.0):
             raise ParameterError(f"step needs dt_s > 0 and finite commands, got {dt_s!r}, "
@@ -346,7 +325,15 @@ class SailingBoatModel:
         lim = self._lim
         cmd = lim if rudder_left_deg > lim else (-lim if rudder_left_deg < -lim else float(rudder_left_deg))
         # plain floats: a numpy scalar would slow every later operation
-        return float(dt_s), cmd, float(sheet_deg)
+        dt = float(dt_s)
+        sheet = float(sheet_deg)
+        if n == 1:  # the live loop's chunk (the sailing boat steps once per guidance tick)
+            self._step(dt, cmd, sheet)
+        else:
+            step = self._step
+            for _ in range(n):
+                step(dt, cmd, sheet)
+        self._state_cache = None
 
     def _step(self, dt_s: float, cmd: float, sheet_deg: float) -> None:
         """One step with checked commands: rudder, wind, surge and leeway, yaw (RK4), position."""
@@ -463,7 +450,19 @@ class SailingBoatModel:
         res = (k_res if u >= 0.0 else k_res * self._astern) * u * abs(u)
         force = drive - res + k_wind * aws * ax - self._k_rud * s * s * u * abs(u)
         self._u = u + dt * force / self._m_eff
-        phi, drift = self._lateral(side, aws, u)
+        # heel and leeward drift from the sail's side force
+        f_raw = self._q_sail * side * aws * aws
+        if f_raw <= 0.0:
+            phi = drift = 0.0
+        else:
+            pm = self._phi_max
+            rm = self._rm
+            arm = self._arm
+            phi = pm * tanh(atan(f_raw * arm / rm) / pm)
+            f = rm * tan(phi) / arm  # the side force that heel leaves (the crew depowers above it)
+            au = self._a_lat * abs(u)
+            c = self._c_lat
+            drift = (-au + sqrt(au * au + 4.0 * c * f / self._q_lat)) / (2.0 * c)
         self._v = -drift if awa > 0.0 else drift  # pushed to leeward
         self._env = (boom, (phi if awa <= 0.0 else -phi), aws, awa, wspd, wdir, twa, up, eta)
 

@@ -161,9 +161,16 @@ class WindField:
         if self._gust.std == 0.0 and self._shift.std == 0.0 and self.t_s + 1e-9 < self._next_change_s:
             # a steady wind: nothing moves, so the values _apply_schedule would compute are those it last did
             return self.direction_from_deg, self.speed_m_s
-        self._gust.advance(dt_s)
-        self._shift.advance(dt_s)
-        self._apply_schedule()
+        gust = self._gust
+        shift = self._shift
+        gust.advance(dt_s)
+        shift.advance(dt_s)
+        if self.t_s + 1e-9 >= self._next_change_s:
+            self._apply_schedule()
+        else:  # no scheduled change due: what _apply_schedule would set, without its search
+            self.direction_from_deg = self._base_dir + shift.value
+            s = self._base_speed + gust.value
+            self.speed_m_s = s if s > 0.0 else 0.0
         return self.direction_from_deg, self.speed_m_s
 
     def set_base(self, direction_from_deg: float, speed_m_s: float) -> None:

@@ -177,6 +177,12 @@ class SailingPhysics:
         self.drive_m_s = 0.0  # no motor
         self.north_m = 0.0
         self.east_m = 0.0
+        #: the model's heading, yaw rate and speed through the water, copied after each :meth:`run` (read
+        #: many times between two)
+        self.y1_wfn_deg = self.boat.y1_wfn_deg
+        self.rate_wfn_deg_s = self.boat.rate_wfn_deg_s
+        self.speed_m_s = self.boat.speed_through_water_m_s
+        self._ground_velocity: tuple[float, float] | None = None
         k_per_m_s, t_m_s = preset.hull.nomoto(1.0)  # K = k_per_m_s V, T = t_m_s / V
         #: the yaw-rate damping (s of rudder degree per deg/s) times the speed, m
         ratio = SAIL_HELM_DAMPING_RATIO
@@ -192,26 +198,17 @@ class SailingPhysics:
         return self.boat.state
 
     @property
-    def y1_wfn_deg(self) -> float:
-        return self.boat.y1_wfn_deg
-
-    @property
-    def rate_wfn_deg_s(self) -> float:
-        return self.boat.rate_wfn_deg_s
-
-    @property
     def rudder_left_deg(self) -> float:
         return self.boat.rudder_left_deg
 
-    @property
-    def speed_m_s(self) -> float:
-        return self.boat.speed_through_water_m_s
-
     def ground_velocity_ne_m_s(self) -> tuple[float, float]:
-        boat = self.boat
-        h = math.radians(boat.cog_cw_deg)
-        sog = boat.sog_m_s
-        return sog * math.cos(h), sog * math.sin(h)
+        velocity = self._ground_velocity
+        if velocity is None:  # first read since the last run: the helm and telemetry read it in one tick
+            boat = self.boat
+            h = math.radians(boat.cog_cw_deg)
+            sog = boat.sog_m_s
+            velocity = self._ground_velocity = (sog * math.cos(h), sog * math.sin(h))
+        return velocity
 
     def ground_speed_m_s(self) -> float:
         return self.boat.sog_m_s
@@ -225,17 +222,21 @@ class SailingPhysics:
     def run(self, n: int, setpoint_wfn_deg: float | None, rudder_left_deg: float) -> None:
         boat = self.boat
         if setpoint_wfn_deg is not None:
-            error = setpoint_wfn_deg - boat.y1_wfn_deg
-            speed = boat.speed_through_water_m_s
+            error = setpoint_wfn_deg - self.y1_wfn_deg
+            speed = self.speed_m_s
             # helm_damping_s(speed), inline (50 times a second)
             speed_abs = abs(speed)
             damping = self._damping_m / (SAIL_HELM_MIN_SPEED_M_S if SAIL_HELM_MIN_SPEED_M_S > speed_abs
                                          else speed_abs)
-            rudder_left_deg = SAIL_HELM_GAIN * error - damping * boat.rate_wfn_deg_s
+            rudder_left_deg = SAIL_HELM_GAIN * error - damping * self.rate_wfn_deg_s
             if speed < 0.0:
                 rudder_left_deg = -rudder_left_deg  # going astern (in irons) the rudder works the other way
         boat.advance_steps(n, self.dt_s, rudder_left_deg, self.sheet_deg)
+        self._ground_velocity = None
         self.north_m, self.east_m = boat.north_m, boat.east_m
+        self.y1_wfn_deg = boat.y1_wfn_deg
+        self.rate_wfn_deg_s = boat.rate_wfn_deg_s
+        self.speed_m_s = boat.speed_through_water_m_s
 
     def set_wind(self, direction_from_deg: float, speed_m_s: float) -> None:
         """The base true wind from now on (a live parameter)."""

@@ -54,6 +54,9 @@ class Sailor:
         #: the heading the helm steers now (NAV_CONTROLLER_OUTPUT's nav_bearing), None before the first
         self.sailed_cw_deg: float | None = None
         self._course_key: Any = None
+        #: the wind field's (direction, speed, current) objects the last water wind was worked out from
+        self._water_wind_of: tuple[Any, Any, Any] = (None, None, None)
+        self._water_wind = (0.0, 0.0)
         #: (SAIL_ANGLE_MIN, SAIL_ANGLE_MAX in order, SAIL_ANGLE_IDEAL, SAIL_HEEL_MAX): read once a change,
         #: not four times a tick
         self._trim_params = (0.0, 0.0, 0.0, 0.0)
@@ -91,7 +94,13 @@ class Sailor:
     def water_wind(self) -> tuple[float, float]:
         """The true wind over the water now: (direction it comes from, speed m/s)."""
         wind = self.physics.wind
-        return wind_over_water(wind.direction_from_deg, wind.speed_m_s, wind.current_north_east_m_s)
+        direction, speed, current = wind.direction_from_deg, wind.speed_m_s, wind.current_north_east_m_s
+        last = self._water_wind_of
+        # a steady wind hands back the very same floats tick after tick: the same inputs, the same answer
+        if direction is not last[0] or speed is not last[1] or current is not last[2]:
+            self._water_wind_of = (direction, speed, current)
+            self._water_wind = wind_over_water(direction, speed, current)
+        return self._water_wind
 
     # --- the sail -----------------------------------------------------------------------------------------
     def _read_trim_params(self) -> None:

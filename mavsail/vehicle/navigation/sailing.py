@@ -119,12 +119,11 @@ class SailingHelm:
         self._no_go_said = False
         self._mirrored = False
 
-    def _angle_off(self) -> float:
-        return self.params.run_angle_deg if self.downwind else self.params.no_go_deg + CLOSE_HAULED_MARGIN_DEG
-
     def tack_heading(self, twd_from_deg: float, tack: int) -> float:
         """Heading of ``tack`` on the current route: close-hauled upwind, the run angle downwind."""
-        return wrap_360(twd_from_deg - tack * self._angle_off())
+        p = self.params
+        angle_off = p.run_angle_deg if self.downwind else p.no_go_deg + CLOSE_HAULED_MARGIN_DEG
+        return wrap_360(twd_from_deg - tack * angle_off)
 
     def heading(self, t_s: float, course: Course, heading_cw_deg: float, twd_from_deg: float,
                 tws_m_s: float) -> float:
@@ -170,9 +169,10 @@ class SailingHelm:
             self.indirect = True
             self.downwind = downwind
             self.tack = tack_of(twa)
-        if self._should_tack(t_s, course, twd):
+        here = self.tack_heading(twd, self.tack)
+        if self._should_tack(t_s, course, twd, here):
             return self._start_tack(t_s, twd)
-        return self.tack_heading(twd, self.tack)
+        return here
 
     def _leave_route(self, t_s: float, course: Course, twd: float, twa: float) -> float:
         """The target is sailable directly: go there, tacking first if it lies across the wind."""
@@ -184,11 +184,11 @@ class SailingHelm:
             self._begin(t_s, desired)
         return desired
 
-    def _should_tack(self, t_s: float, course: Course, twd: float) -> bool:
+    def _should_tack(self, t_s: float, course: Course, twd: float, here: float) -> bool:
+        """Tack now, from ``here`` (this tack's heading)?"""
         p = self.params
         if t_s - self._last_tack_s < TACK_LOCKOUT_S:
             return False
-        here = self.tack_heading(twd, self.tack)
         other = self.tack_heading(twd, -self.tack)
         bearing = course.target_bearing_cw_deg if course.target_bearing_cw_deg is not None else here
         # the target can be laid on the other tack: its bearing lies beyond that tack's heading
