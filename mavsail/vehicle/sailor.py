@@ -14,6 +14,7 @@ turn the mode's heading into one the wind allows (:class:`~mavsail.vehicle.navig
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -38,6 +39,8 @@ MAINSAIL_CHANNEL = 4
 #: sheet eased per degree of heel above SAIL_HEEL_MAX
 HEEL_EASE_DEG_PER_DEG = 2.0
 _LEG_ACTIVITIES = (Activity.MISSION, Activity.RTL, Activity.GUIDED)
+#: a Course from its six fields in order, without the keyword handling of Course(...): one per tick
+_course = functools.partial(tuple.__new__, Course)
 _HOLD = MODE["HOLD"]
 _GUIDED = MODE["GUIDED"]
 
@@ -60,6 +63,9 @@ class Sailor:
         #: (SAIL_ANGLE_MIN, SAIL_ANGLE_MAX in order, SAIL_ANGLE_IDEAL, SAIL_HEEL_MAX): read once a change,
         #: not four times a tick
         self._trim_params = (0.0, 0.0, 0.0, 0.0)
+        #: the sheet the mainsail's PWM was last worked out for, and that PWM
+        self._pwm_sheet_deg = math.nan
+        self._pwm = 0
         self._read_trim_params()
         core.param_listeners.append(self._on_param)
 
@@ -109,6 +115,7 @@ class Sailor:
         if hi < lo:
             lo, hi = hi, lo
         self._trim_params = (lo, hi, core.param("SAIL_ANGLE_IDEAL"), core.param("SAIL_HEEL_MAX"))
+        self._pwm_sheet_deg = math.nan  # never equal: the next trim works out the PWM for the new range
 
     def trim(self) -> None:
         """Set the mainsheet for the apparent wind now (relaxed in HOLD) and its output's PWM."""
@@ -124,8 +131,11 @@ class Sailor:
                     sheet += HEEL_EASE_DEG_PER_DEG * (heel - heel_max)
             sheet = min(hi, max(lo, sheet))
         self.physics.sheet_deg = sheet
-        out_fraction = 0.0 if hi == lo else (sheet - lo) / (hi - lo)
-        self.core.servo_pwm[MAINSAIL_CHANNEL] = int(round(1000 + 1000 * out_fraction))
+        if sheet != self._pwm_sheet_deg:  # a settled boat holds its sheet: its PWM is the last one
+            self._pwm_sheet_deg = sheet
+            out_fraction = 0.0 if hi == lo else (sheet - lo) / (hi - lo)
+            self._pwm = int(round(1000 + 1000 * out_fraction))
+        self.core.servo_pwm[MAINSAIL_CHANNEL] = self._pwm
 
     # --- the helm -----------------------------------------------------------------------------------------
     def _course(self, desired_cw_deg: float) -> Course:
@@ -138,8 +148,9 @@ class Sailor:
                 out = nav.last_output
                 vn, ve = self.physics.ground_velocity_ne_m_s()
                 rate = -vn * math.sin(math.radians(leg)) + ve * math.cos(math.radians(leg))
-                return Course(desired_cw_deg, out.target_bearing_deg, out.xtrack_error_m, leg, rate)
-        return Course(desired_cw_deg, announce=mode.number == _GUIDED)
+                return _course(
+                    (desired_cw_deg, out.target_bearing_deg, out.xtrack_error_m, leg, rate, False))
+        return _course((desired_cw_deg, None, 0.0, None, 0.0, mode.number == _GUIDED))
 
     def steer(self, t_s: float, setpoint_wfn_deg: float) -> float:
         """The set point (paper frame) that sails the mode's ``setpoint_wfn_deg`` in the wind now."""
