@@ -188,10 +188,6 @@ class SailingPhysics:
         ratio = SAIL_HELM_DAMPING_RATIO
         self._damping_m = (2.0 * ratio * math.sqrt(SAIL_HELM_GAIN * k_per_m_s * t_m_s) - 1.0) / k_per_m_s
 
-    def helm_damping_s(self, speed_m_s: float) -> float:
-        """The heading law's yaw-rate damping at a speed through the water (rudder deg per deg/s)."""
-        return self._damping_m / max(abs(speed_m_s), SAIL_HELM_MIN_SPEED_M_S)
-
     @property
     def state(self) -> SailState:
         """The sailing model's state after the last step (apparent wind, heel, boom ...)."""
@@ -224,7 +220,8 @@ class SailingPhysics:
         if setpoint_wfn_deg is not None:
             error = setpoint_wfn_deg - self.y1_wfn_deg
             speed = self.speed_m_s
-            # helm_damping_s(speed), inline (50 times a second)
+            # the yaw-rate damping at this speed (rudder deg per deg/s): scheduled on the speed through the
+            # water, held below SAIL_HELM_MIN_SPEED_M_S
             speed_abs = abs(speed)
             damping = self._damping_m / (SAIL_HELM_MIN_SPEED_M_S if SAIL_HELM_MIN_SPEED_M_S > speed_abs
                                          else speed_abs)
