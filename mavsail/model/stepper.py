@@ -24,11 +24,13 @@ from math import sin
 
 import numpy as np
 
+from mavsail.model import stepper_history
 from mavsail.model.params import ParameterError, YawModel
+from mavsail.model.stepper_history import COMPILED_CORE
 
-__all__ = ["YawStepper", "MIN_HISTORY_S"]
+__all__ = ["YawStepper", "MIN_HISTORY_S", "COMPILED_CORE"]
 
-_DEG = math.pi / 180.0
+_DEG = stepper_history._DEG
 _LIMIT_CODES = {"none": 0, "paper": 1, "rudder": 2}
 #: The delay line always spans at least this much time, so a later latency increase up to this value
 #: (``set_model``) still finds the true history rather than an extrapolated one.
@@ -71,27 +73,6 @@ def _lag_plan(u_steps: float, dt_s: float) -> tuple[int, int, float, float, floa
             -2.0 * th3 + 3.0 * th2, (th3 - th2) * dt_s)
 
 
-def _rk4_sensor(y: float, r: float, a0: float, ah: float, a1: float, damp: float,
-                dt: float) -> tuple[float, float, float, float, float, float]:
-    """RK4 of the "sensor" delay mode (the plant on its own rate, the lag only in the controller's inputs).
-
-    Returns the new heading and rate and the derivatives (y', r') at the step's start and end. A deliberate
-    twin of the batch's RK4 (``BatchYawStepper._step_history``, ``PerBoatLags._step_per_boat``): this one on
-    floats, that one on arrays in place; ``tests/model/test_model_batch.py`` checks them equal.
-    """
-    h6 = dt / 6.0
-    k1r = a0 - damp * r
-    k2y = r + 0.5 * dt * k1r
-    k2r = ah - damp * k2y
-    k3y = r + 0.5 * dt * k2r
-    k3r = ah - damp * k3y
-    k4y = r + dt * k3r
-    k4r = a1 - damp * k4y
-    y_new = y + h6 * (r + 2.0 * (k2y + k3y) + k4y)
-    r_new = r + h6 * (k1r + 2.0 * (k2r + k3r) + k4r)
-    return y_new, r_new, r, k1r, r_new, a1 - damp * r_new
-
-
 class YawStepper:
     """Advance one boat by fixed steps of ``dt_s`` under the yaw model, with its delay line.
 
@@ -121,8 +102,8 @@ class YawStepper:
     __slots__ = ("_dt", "_t0", "_k", "_y", "_r", "_rudder", "_integral", "_rng", "_noise", "_noise_next_t",
                  "_size", "_ry", "_rr", "_fyl", "_frl", "_fyr", "_frr", "_model", "_y0_hist", "_r0_hist",
                  "_accel", "_damp", "_gp", "_gd", "_gi", "_ilim", "_lim", "_mode", "_noise_std", "_hold",
-                 "_sensor", "_law_fn", "_ra_last", "_a_last", "_tau", "_impl", "_plans", "_h6",
-                 "_yl0", "_rl0")
+                 "_sensor", "_law_fn", "_ra_last", "_a_last", "_tau", "_impl", "_plans", "_yl0", "_rl0",
+                 "_run", "_history_consts", "_held_accel")
 
     def __init__(
         self,
@@ -281,16 +262,20 @@ class YawStepper:
         dt = self._dt
         self._tau = tau
         u = tau / dt
-        if tau == 0.0:
-            self._impl = self._step_nodelay
-        elif u >= 1.0 - _INT_TOL:
-            self._impl = self._step_history
-        else:
-            self._impl = self._step_short
         # lag points for the stages at t, t + dt/2, t + dt (None: inside the current step)
         self._plans = [(_lag_plan(u - cfrac, dt) if u - cfrac >= -_INT_TOL else None)
                        for cfrac in (0.0, 0.5, 1.0)]
-        self._h6 = dt / 6.0
+        self._held_accel = 0.0
+        if tau == 0.0:
+            self._impl, self._run = self._step_nodelay, _run_each
+        elif u >= 1.0 - _INT_TOL:
+            self._impl, self._run = self._step_history, stepper_history.run_history
+            self._history_consts = (
+                dt, self._t0, self._size, self._ry, self._rr, self._fyl, self._frl, self._fyr, self._frr,
+                *self._plans[1], *self._plans[2], self._accel, self._damp, dt / 6.0, self._mode, self._gp,
+                self._gd, self._gi, self._lim, self._ilim, self._noise_std, self._sensor, _DEG)
+        else:
+            self._impl, self._run = self._step_short, _run_each
         # the lagged state at the next step's start; each history step leaves the one for the step after
         self._yl0, self._rl0 = self._lag(self._plans[0], self._k % self._size)
         self._model = model
@@ -354,87 +339,9 @@ class YawStepper:
             self._integral = lim if z > lim else (-lim if z < -lim else z)
 
     # ------------------------------------------------------------------ the three schemes
-    # One function with the laws written out (no call per step or stage): the live loop runs it hundreds of
-    # times a second. Its RK4 is a deliberate twin of the batch's (BatchYawStepper._step_history,
-    # PerBoatLags._step_per_boat), kept apart because this one runs on floats, that one on arrays in place;
-    # tests/model/test_model_batch.py::test_batch_boat_equals_single_stepper checks them equal.
     def _step_history(self, sp: float, rudder_cmd: float | None) -> None:
-        """tau >= dt: every lagged value lies in the stored history; RK4 whose stages share lagged inputs."""
-        dt, k, size = self._dt, self._k, self._size
-        base = k % size
-        ry, rr, fyl = self._ry, self._rr, self._fyl
-        frl, fyr, frr = self._frl, self._fyr, self._frr
-        yl0, rl0 = self._yl0, self._rl0
-        # a plan's offsets lie in [-size, 0]: negative list indices wrap the ring without a modulo
-        pa, pb, wa, wfa, wb, wfb = self._plans[1]
-        a, b = base + pa, base + pb
-        ylh = ry[a] * wa + fyr[a] * wfa + ry[b] * wb + fyl[b] * wfb
-        rlh = rr[a] * wa + frr[a] * wfa + rr[b] * wb + frl[b] * wfb
-        pa, pb, wa, wfa, wb, wfb = self._plans[2]
-        a, b = base + pa, base + pb
-        yl1 = ry[a] * wa + fyr[a] * wfa + ry[b] * wb + fyl[b] * wfb
-        rl1 = rr[a] * wa + frr[a] * wfa + rr[b] * wb + frl[b] * wfb
-        self._yl0, self._rl0 = yl1, rl1
-        accel = self._accel
-        if rudder_cmd is None:
-            gd, iz = self._gd, self._gi * self._integral
-            e0 = sp - yl0 - gd * rl0 + iz
-            eh = sp - ylh - gd * rlh + iz
-            e1 = sp - yl1 - gd * rl1 + iz
-            ie0 = sp - yl0  # what the integral sums: the heading error the controller sees
-            if self._noise_std == 0.0:
-                x0 = xh = x1 = 0.0
-            elif (t := self._t0 + k * dt) + dt < self._noise_next_t:  # no draw due in this step
-                x0 = xh = x1 = self._noise
-            else:
-                x0 = self._noise if t < self._noise_next_t else self._noise_at(t)
-                xh = self._noise if t + 0.5 * dt < self._noise_next_t else self._noise_at(t + 0.5 * dt)
-                x1 = self._noise if t + dt < self._noise_next_t else self._noise_at(t + dt)
-            mode, gp, lim = self._mode, self._gp, self._lim
-            if mode == 1:
-                # appendix 5.2: sign(e) * Gp * min(|e + X|, 35); the noise only inside abs()
-                m0, mh, m1 = abs(e0 + x0), abs(eh + xh), abs(e1 + x1)
-                ra0 = (gp if e0 > 0.0 else (-gp if e0 < 0.0 else 0.0)) * (lim if m0 > lim else m0)
-                ra_h = (gp if eh > 0.0 else (-gp if eh < 0.0 else 0.0)) * (lim if mh > lim else mh)
-                ra1 = (gp if e1 > 0.0 else (-gp if e1 < 0.0 else 0.0)) * (lim if m1 > lim else m1)
-            elif mode == 0:
-                ra0, ra_h, ra1 = gp * (e0 + x0), gp * (eh + xh), gp * (e1 + x1)
-            else:
-                ra0, ra_h, ra1 = gp * (e0 + x0), gp * (eh + xh), gp * (e1 + x1)
-                ra0 = lim if ra0 > lim else (-lim if ra0 < -lim else ra0)
-                ra_h = lim if ra_h > lim else (-lim if ra_h < -lim else ra_h)
-                ra1 = lim if ra1 > lim else (-lim if ra1 < -lim else ra1)
-            # the stage at t is usually the last step's stage at t + dt (same lagged inputs and noise):
-            # the same rudder angle, so the same sine (a NaN angle stands for none, equal to nothing)
-            a0 = self._a_last if self._ra_last == ra0 else accel * sin(ra0 * _DEG)
-            ah, a1 = accel * sin(ra_h * _DEG), accel * sin(ra1 * _DEG)
-            self._ra_last, self._a_last = ra1, a1
-        else:
-            ie0, ra0 = 0.0, rudder_cmd  # a held rudder (MANUAL, disarmed): the integral stands still
-            a0 = ah = a1 = accel * sin(ra0 * _DEG)
-            self._ra_last = math.nan
-        damp, y, r = self._damp, self._y, self._r
-        if self._sensor:
-            y_new, r_new, fy0, fr0, fy1, fr1 = _rk4_sensor(y, r, a0, ah, a1, damp, dt)
-        else:
-            # appendix 5.2: f(1) = ylag(2), drag on ylag(2): the stages depend only on lagged values
-            h6 = self._h6
-            k1r = a0 - damp * rl0
-            k4r = a1 - damp * rl1
-            y_new = y + h6 * (rl0 + 4.0 * rlh + rl1)
-            r_new = r + h6 * (k1r + 4.0 * (ah - damp * rlh) + k4r)
-            fy0, fr0 = rl0, k1r
-            fy1, fr1 = rl1, k4r
-        fyr[base], frr[base] = fy0, fr0
-        s1 = base + 1 - size  # the next slot as a negative index (0 after the last slot)
-        ry[s1], rr[s1] = y_new, r_new
-        fyl[s1], frl[s1] = fy1, fr1
-        self._y, self._r, self._rudder = y_new, r_new, ra0
-        self._k = k + 1
-        if self._gi != 0.0:
-            z = self._integral + ie0 * dt
-            lim = self._ilim
-            self._integral = lim if z > lim else (-lim if z < -lim else z)
+        """tau >= dt: every lagged value in the stored history (:mod:`~mavsail.model.stepper_history`)."""
+        self._run(self, sp, rudder_cmd, 1)
 
     def _step_nodelay(self, sp: float, rudder_cmd: float | None) -> None:
         """tau == 0: classical RK4 of the ODE, the controller sees each stage state."""
@@ -474,7 +381,7 @@ class YawStepper:
         else:
             ie0 = 0.0  # a held rudder (MANUAL, disarmed): the integral stands still
             ra0 = rudder_cmd
-            a = accel * math.sin(ra0 * _DEG)
+            a = self._held_accel  # the sine of rudder_cmd, taken once by _held_rudder
             k1r = a - damp * r
             r2 = r + hh * k1r
             k2r = a - damp * r2
@@ -528,11 +435,12 @@ class YawStepper:
                 ra = self._law_fn(err, self._noise_at(t + cfrac[i] * dt))
                 if i == 0:
                     ie0 = sp - yl  # what the integral sums: the heading error the controller sees
+                a_last = accel * sin(ra * _DEG)
             else:
                 ra = rudder_cmd
+                a_last = self._held_accel  # the sine of rudder_cmd, taken once by _held_rudder
             if i == 0:
                 ra0 = ra
-            a_last = accel * math.sin(ra * _DEG)
             if sensor:
                 ks_y[i] = rs
                 ks_r[i] = a_last - damp * rs
@@ -563,7 +471,10 @@ class YawStepper:
         if not math.isfinite(rudder_left_deg):
             raise ParameterError(f"rudder_left_deg must be finite, got {rudder_left_deg!r}")
         lim = self._lim
-        return lim if rudder_left_deg > lim else (-lim if rudder_left_deg < -lim else float(rudder_left_deg))
+        cmd = lim if rudder_left_deg > lim else (-lim if rudder_left_deg < -lim else float(rudder_left_deg))
+        # the rudder's acceleration, the same at every stage of every step of the run: one sine for them all
+        self._held_accel = self._accel * sin(cmd * _DEG)
+        return cmd
 
     def step_rudder(self, rudder_left_deg: float) -> None:
         """Advance one ``dt_s`` with the rudder held at ``rudder_left_deg`` (manual; 0 when disarmed).
@@ -574,16 +485,18 @@ class YawStepper:
 
     def run_rudder(self, rudder_left_deg: float, n_steps: int) -> None:
         """Take ``n_steps`` steps with the rudder held: as many :meth:`step_rudder` calls, one input check."""
-        cmd = self._held_rudder(rudder_left_deg)
-        impl = self._impl
-        for _ in range(n_steps):
-            impl(0.0, cmd)
+        self._run(self, 0.0, self._held_rudder(rudder_left_deg), n_steps)
 
     def run(self, setpoint_wfn_deg: float, n_steps: int) -> None:
         """Take ``n_steps`` steps toward a fixed set point (as many :meth:`step` calls, one input check)."""
         sp = float(setpoint_wfn_deg)
         if sp - sp != 0.0:
             raise ParameterError(f"setpoint_wfn_deg must be finite, got {setpoint_wfn_deg!r}")
-        impl = self._impl
-        for _ in range(n_steps):
-            impl(sp, None)
+        self._run(self, sp, None, n_steps)
+
+
+def _run_each(st: YawStepper, sp: float, cmd: float | None, n: int) -> None:
+    """A run of the per-step schemes (no delay, a delay shorter than a step): one ``_impl`` call a step."""
+    impl = st._impl
+    for _ in range(n):
+        impl(sp, cmd)
