@@ -64,6 +64,23 @@ def join_negative_values(argv: Sequence[str]) -> list[str]:
     return out
 
 
+class _VersionAction(argparse.Action):
+    """``--version``: the version, then which core steps the paper boat's yaw (imported only when asked)."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str = argparse.SUPPRESS,
+                 default: str = argparse.SUPPRESS) -> None:
+        super().__init__(option_strings, dest=dest, default=default, nargs=0,
+                         help="show the version and the yaw stepper's core (compiled or Python), and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):  # type: ignore[no-untyped-def]
+        from mavsail import __version__
+        from mavsail.model.stepper import COMPILED_CORE
+
+        core = ("compiled (mavsail.model._stepcore)" if COMPILED_CORE
+                else "pure Python (the C extension is not built, or MAVSAIL_PURE_PYTHON is set)")
+        parser.exit(message=f"mavsail {__version__}\nyaw stepper core: {core}\n")
+
+
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """Return the top-level parser; register the flags of ``command`` only (of every subcommand if None).
 
@@ -73,10 +90,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 
 
 def _parser(registered: Collection[str]) -> argparse.ArgumentParser:
-    from mavsail import __version__
-
     parser = OneLineErrorParser(prog="mavsail", description=__doc__.splitlines()[0].replace("``", "`"))
-    parser.add_argument("--version", action="version", version=f"mavsail {__version__}")
+    parser.add_argument("--version", action=_VersionAction)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name, (module_name, help_text) in _SUBCOMMANDS.items():
