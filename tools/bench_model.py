@@ -3,8 +3,9 @@
 
 ``python tools/bench_model.py`` prints, from one run on this machine:
 
-1. the single-boat step as the live loop uses it (``YawStepper.step``), microseconds per step
-   (target <= 5 us);
+1. the single-boat step (``YawStepper.step``, and ``run(sp, 4)`` as the vehicle calls it once per guidance
+   period), microseconds per step (target <= 5 us), with the stepper core that ran (compiled or pure
+   Python; ``MAVSAIL_PURE_PYTHON=1`` picks the latter);
 2. a batch of 10,000 boats x 4,000 steps with G_d swept (one latency) and with the latency swept (one
    per boat): million boat-steps per second (target >= 20 M), and the time per scenario against
    ``scipy.integrate.solve_ivp`` on the same scenario (target >= 100x faster);
@@ -41,6 +42,7 @@ from mavsail.model import (
     rudder_left_deg,
     simulated_critical_delay,
 )
+from mavsail.model.stepper import COMPILED_CORE
 from mavsail.shell.atomicfile import atomic_write_text
 
 DT_S = 0.0025  # 400 Hz, the live loop's physics rate
@@ -65,6 +67,16 @@ def bench_single(n_steps: int, repeats: int) -> dict[str, float]:
                 step(180.0)
             best = min(best, time.perf_counter() - t0)
         out[name] = best / n_steps * 1e6
+    # the live boat's use: run(sp, n) once per guidance period (4 steps of 5 ms at 50 Hz)
+    best = math.inf
+    for r in range(repeats):
+        stepper = YawStepper(final_model("rudder"), 0.005, rng=np.random.default_rng(r))
+        run = stepper.run
+        t0 = time.perf_counter()
+        for _ in range(n_steps // 4):
+            run(180.0, 4)
+        best = min(best, time.perf_counter() - t0)
+    out["final_model_rudder_noise_tau0.05_dt5ms_run4"] = best / (n_steps // 4 * 4) * 1e6
     return out
 
 
@@ -193,7 +205,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"mavsail model benchmark: Python {platform.python_version()}, numpy {np.__version__}, "
           f"{os.cpu_count()} CPUs, load {os.getloadavg()[0]:.2f}{' (quick)' if args.quick else ''}")
     single = bench_single(n_single, repeats)
-    print("\n1. single-boat step (YawStepper.step, dt 2.5 ms, best of runs)   target <= 5 us")
+    core = "compiled (mavsail.model._stepcore)" if COMPILED_CORE else "pure Python"
+    print(f"\n1. single-boat step (YawStepper.step, dt 2.5 ms; run4: run(sp, 4) at dt 5 ms; best of runs; "
+          f"core {core})   target <= 5 us")
     for name, us in single.items():
         print(f"   {name:36s} {us:6.2f} us/step   {5.0 / us:5.2f}x within target")
     batch = bench_batch(n_boats, n_steps, repeats, n_ivp)
@@ -227,7 +241,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"   total {crit['total_time_s']:.2f} s   {2.0 / crit['total_time_s']:.2f}x within target")
     if args.json:
         path = Path(args.json)
-        report = {"single_us_per_step": single, "batch": batch, "critical_delay": crit}
+        report = {"stepper_core": core, "single_us_per_step": single, "batch": batch, "critical_delay": crit}
         atomic_write_text(path, json.dumps(report, indent=2) + "\n")
     return 0
 
