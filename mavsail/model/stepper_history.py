@@ -136,11 +136,15 @@ def run_history_py(st: Any, sp: float, cmd: float | None, n: int) -> None:
             k4r = a1 - damp * rl1
             y_new = y + h6 * (rl0 + 4.0 * rlh + rl1)
             r_new = r + h6 * (k1r + 4.0 * (ah - damp * rlh) + k4r)
-            fy0, fr0, fy1, fr1 = rl0, k1r, rl1, k4r
+            fy0, fr0 = rl0, k1r
+            fy1, fr1 = rl1, k4r
+        # pairs, not a 4-tuple assignment: that one builds and unpacks a tuple
         fyr[base], frr[base] = fy0, fr0
         s1 = base + 1 - size  # the next slot as a negative index (0 after the last slot)
-        ry[s1], rr[s1], fyl[s1], frl[s1] = y_new, r_new, fy1, fr1
-        y, r, yl0, rl0 = y_new, r_new, yl1, rl1
+        ry[s1], rr[s1] = y_new, r_new
+        fyl[s1], frl[s1] = fy1, fr1
+        y, r = y_new, r_new
+        yl0, rl0 = yl1, rl1
         if gi != 0.0:
             z = integral + ie0 * dt
             integral = ilim if z > ilim else (-ilim if z < -ilim else z)
