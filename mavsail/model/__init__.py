@@ -58,7 +58,9 @@ Contents
 - :mod:`mavsail.model.params`: :class:`Boat`, :class:`Environment`, :class:`Controller`, :class:`YawModel`,
   presets, :func:`final_model`.
 - :mod:`mavsail.model.dynamics`: the rudder law and the undelayed right-hand side (reference forms).
-- :mod:`mavsail.model.stepper`: :class:`YawStepper`, fixed-step RK4 with the delay line (live and offline).
+- :mod:`mavsail.model.stepper`: :class:`YawStepper`, fixed-step RK4 with the delay line (live and offline);
+  :mod:`mavsail.model.stepper_history` runs its history scheme, in Python or in the optional compiled
+  core ``mavsail.model._stepcore`` (the same numbers, bit for bit).
 - :mod:`mavsail.model.simulate`: :func:`simulate` and :func:`step_metrics` (offline, one boat).
 - :mod:`mavsail.model.batch`: :class:`BatchYawStepper` (many boats as arrays; its sine in
   :mod:`mavsail.model.polysin`); :mod:`mavsail.model.batch_run`: :func:`simulate_batch`,

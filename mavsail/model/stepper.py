@@ -94,7 +94,10 @@ class YawStepper:
 
     Notes
     -----
-    Each step costs a few microseconds in plain Python floats (see ``tools/bench_model.py``).
+    A step costs a few microseconds in plain Python floats. Under a latency of at least one step (the live
+    boat's) the steps of :meth:`run` and :meth:`run_rudder` are taken by
+    :mod:`mavsail.model.stepper_history`, in a compiled core when it was built (:data:`COMPILED_CORE`), a
+    fraction of a microsecond a step and the same numbers bit for bit (see ``tools/bench_model.py``).
     """
 
     # slots: a step reads and writes some twenty attributes, and a slot is reached faster than an entry
@@ -266,6 +269,7 @@ class YawStepper:
         self._plans = [(_lag_plan(u - cfrac, dt) if u - cfrac >= -_INT_TOL else None)
                        for cfrac in (0.0, 0.5, 1.0)]
         self._held_accel = 0.0
+        self._history_consts = None  # the history scheme's constants, only when it is the scheme in force
         if tau == 0.0:
             self._impl, self._run = self._step_nodelay, _run_each
         elif u >= 1.0 - _INT_TOL:
