@@ -2,21 +2,21 @@
 
 ``pip install`` builds ``mavsail.model._stepcore`` from C with the machine's compiler; when that fails (no
 compiler, no Python headers) the install still succeeds and mavsail runs its pure-Python stepper, which
-gives the same numbers (see docs/development.md).
+gives the same numbers (see docs/development.md). ``tools/build_stepcore.py`` builds the same extension
+in place from :data:`STEPCORE`.
 """
 
 from setuptools import Extension, setup
 
-setup(
-    ext_modules=[
-        Extension(
-            "mavsail.model._stepcore",
-            sources=["mavsail/model/_stepcore.c"],
-            # every double operation must round as Python's float does: no fused multiply-add (see the C
-            # file's head); no -ffast-math either, which is never on unless asked for
-            extra_compile_args=["-ffp-contract=off"],
-            libraries=["m"],
-            optional=True,
-        ),
-    ],
+STEPCORE = Extension(
+    "mavsail.model._stepcore",
+    sources=["mavsail/model/_stepcore.c"],
+    # every double operation must round as Python's float does: no fused multiply-add (see the C file's
+    # head); no -ffast-math either, which is never on unless asked for
+    extra_compile_args=["-ffp-contract=off"],
+    libraries=["m"],
+    optional=True,
 )
+
+if __name__ == "__main__":  # also under pip: setuptools' build backend runs this file as __main__
+    setup(ext_modules=[STEPCORE])

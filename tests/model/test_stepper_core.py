@@ -52,8 +52,28 @@ def test_the_compiled_core_is_built_and_used_where_it_can_be() -> None:
         pytest.skip("MAVSAIL_PURE_PYTHON is set: the pure-Python core runs by request")
     assert stepper_history.COMPILED_CORE, (
         "mavsail.model._stepcore is not built although this machine has a compiler and the headers: "
-        "build it with `pip install -e .` (or `python setup.py build_ext --inplace`)")
+        "build it with `pip install -e .`, or for a checkout on PYTHONPATH `python tools/build_stepcore.py`")
     assert stepper_history.run_history is stepper_history.run_history_compiled
+
+
+def test_the_build_tool_builds_the_extension_in_place(tmp_path: Path) -> None:
+    """tools/build_stepcore.py, in a copy of the files it needs, leaves an importable module beside the C."""
+    if NOT_BUILDABLE:
+        pytest.skip(NOT_BUILDABLE)
+    for rel in ("setup.py", "tools/build_stepcore.py", "mavsail/model/_stepcore.c"):
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(ROOT / rel, tmp_path / rel)
+    done = subprocess.run([sys.executable, str(tmp_path / "tools" / "build_stepcore.py")], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=200)
+    assert done.returncode == 0, done.stdout + done.stderr
+    built = list((tmp_path / "mavsail" / "model").glob("_stepcore*"))
+    assert [p.suffix for p in built if p.suffix != ".c"] in ([".so"], [".pyd"]), built
+    probe = ("import importlib.util as u, sys; spec = u.spec_from_file_location('_stepcore', sys.argv[1]); "
+             "m = u.module_from_spec(spec); spec.loader.exec_module(m); print(m.run_history.__name__)")
+    so = next(p for p in built if p.suffix != ".c")
+    loaded = subprocess.run([sys.executable, "-c", probe, str(so)], capture_output=True, text=True,
+                            timeout=60)
+    assert loaded.stdout.strip() == "run_history", loaded.stderr
 
 
 def _run_digest_tests(pure: bool) -> subprocess.CompletedProcess[str]:
