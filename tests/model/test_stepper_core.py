@@ -140,6 +140,7 @@ chunks = st.one_of(
     st.tuples(st.just("run"), st.floats(-400.0, 400.0), st.integers(0, 12)),
     st.tuples(st.just("rudder"), st.floats(-60.0, 60.0), st.integers(0, 12)),
     st.tuples(st.just("step"), st.floats(-400.0, 400.0), st.just(1)),
+    st.tuples(st.just("step_rudder"), st.floats(-60.0, 60.0), st.just(1)),
     st.tuples(st.just("model"), models, st.just(0)),
 )
 
@@ -160,6 +161,8 @@ def _trace(run, dt_s: float, first: dict, plan: list, seed: int,  # type: ignore
                 s.run_rudder(value, n)
             elif kind == "step":
                 s.step(value)
+            elif kind == "step_rudder":
+                s.step_rudder(value)
             else:
                 s.run(value, n)
             out.append(_state(s) if rings_at_end else _snapshot(s))
