@@ -28,7 +28,13 @@ def _tracked(under: str) -> list[str]:
 def test_every_data_file_in_the_package_is_declared_package_data():
     setuptools = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]
     globs = setuptools["package-data"]["mavsail"]
-    data = [path for path in _tracked("mavsail") if not path.endswith(".py")]
+    tracked = _tracked("mavsail")
+    # a C source is compiled by setup.py into an extension module, not read at run time: it must be one of
+    # setup.py's sources instead
+    setup_py = (REPO / "setup.py").read_text()
+    for path in (p for p in tracked if p.endswith(".c")):
+        assert f'"{path}"' in setup_py, f"{path} is neither package data nor a source setup.py compiles"
+    data = [path for path in tracked if not path.endswith((".py", ".c"))]
     assert data, "the package has data files (the sailing presets)"
     for path in data:
         inside = path.removeprefix("mavsail/")
