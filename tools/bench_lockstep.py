@@ -11,10 +11,12 @@ their ratios to the 5 s target (below 1 meets it), and the time per message of t
 decoder next to pymavlink's pack and byte parser, measured in the same run: on a shared, loaded machine
 the CPU figure and those floors tell a slow machine from a slow run::
 
-    python tools/bench_lockstep.py [--sim-s 3600] [--tlog FILE] [--repeats 1] [--boat albin-vega]
+    python tools/bench_lockstep.py [--sim-s 3600] [--tlog FILE] [--repeats 1] [--boat albin-vega] [--auto]
 
 ``--boat NAME`` runs the sailing preset instead of the paper's boat (its physics steps at 20 ms, not 5 ms,
-and it streams WIND too).
+and it streams WIND too). ``--auto`` sails a mission in AUTO instead of holding a heading: a 200 m square
+(``sim/missions/square.waypoints``) and a DO_JUMP back to its first corner for ever, so the navigator, the
+legs and the waypoint events run all hour.
 
 Profile it with ``python -m cProfile -s cumtime tools/bench_lockstep.py``.
 """
@@ -23,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -33,19 +36,36 @@ from mavsail.vehicle.packet import PacketDecoder, PacketEncoder
 
 TARGET_WALL_S = 5.0
 ROVER_GUIDED = 15
+ROVER_AUTO = 10
+SQUARE = Path(__file__).resolve().parents[1] / "sim" / "missions" / "square.waypoints"
 
 
-def run_once(sim_s: float, tlog: Path | None, boat: str | None = None) -> tuple[float, float, int]:
+def _square_for_ever(folder: Path) -> Path:
+    """The square's file with a DO_JUMP to its first corner (repeat -1: for ever) after its last."""
+    lines = SQUARE.read_text().splitlines()
+    jump = f"{len(lines) - 1}\t0\t0\t{mavlink.MAV_CMD_DO_JUMP}\t1\t-1\t0\t0\t0\t0\t0\t1"
+    path = folder / "square-for-ever.waypoints"
+    path.write_text("\n".join([*lines, jump]) + "\n")
+    return path
+
+
+def run_once(sim_s: float, tlog: Path | None, boat: str | None = None,
+             auto: bool = False) -> tuple[float, float, int]:
     """Wall and CPU seconds for ``sim_s`` of sailing, and the number of messages the ground station received
     (CPU time tells a run slowed by other jobs on a shared machine from a slow run)."""
     if tlog is not None and tlog.exists():
         tlog.unlink()
     start = time.perf_counter()
     start_cpu = time.process_time()
-    with Lockstep(seed=0, tlog=tlog, boat=boat) as lock:
-        lock.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, ROVER_GUIDED)
+    with tempfile.TemporaryDirectory() as folder:
+        mission = _square_for_ever(Path(folder)) if auto else None
+        lock = Lockstep(seed=0, tlog=tlog, boat=boat, mission=mission)  # the mission is read here
+    with lock:
+        mode = ROVER_AUTO if auto else ROVER_GUIDED
+        lock.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, mode)
         lock.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
-        lock.command(mavlink.MAV_CMD_CONDITION_YAW, 135, 0, 0, 0)
+        if not auto:
+            lock.command(mavlink.MAV_CMD_CONDITION_YAW, 135, 0, 0, 0)
         count = 0
         while lock.now_s < sim_s:  # a minute at a time, as a test waiting on its mission would
             count += len(lock.run_until(min(sim_s, lock.now_s + 60.0)))
@@ -82,10 +102,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=1, help="runs; the fastest is reported")
     parser.add_argument("--boat", default=None, metavar="NAME",
                         help="a sailing preset (as mavsail run --boat) instead of the paper's boat")
+    parser.add_argument("--auto", action="store_true",
+                        help="sail a looping square mission in AUTO instead of holding a heading in GUIDED")
     args = parser.parse_args(argv)
-    best_s, cpu_s, count = min(run_once(args.sim_s, args.tlog, args.boat) for _ in range(args.repeats))
+    runs = [run_once(args.sim_s, args.tlog, args.boat, args.auto) for _ in range(args.repeats)]
+    best_s, cpu_s, count = min(runs)
     per_hour = 3600.0 / args.sim_s
-    print(f"lockstep, {args.boat or 'the paper boat'}: {args.sim_s:g} s simulated in {best_s:.2f} s wall, "
+    task = "AUTO, a looping square" if args.auto else "GUIDED, a heading"
+    what = f"{args.boat or 'the paper boat'}, {task}"
+    print(f"lockstep, {what}: {args.sim_s:g} s simulated in {best_s:.2f} s wall, "
           f"{cpu_s:.2f} s CPU "
           f"({args.sim_s / best_s:.0f}x real time), "
           f"{count} messages received{' and logged' if args.tlog else ''}")
