@@ -24,12 +24,19 @@ def wrap_360(deg: float) -> float:
 
 def wrap_180(deg: float) -> float:
     """Return ``deg`` wrapped into [-180, 180): the signed short way round."""
-    return wrap_360(deg + 180.0) - 180.0
+    # wrap_360(deg + 180) - 180, written out: the vehicle wraps many times a simulated second
+    out = math.fmod(deg + 180.0, 360.0)
+    if out < 0.0:
+        out += 360.0
+    return (0.0 if out >= 360.0 else out) - 180.0
 
 
 def y1_wfn_to_heading_cw_deg(y1_wfn_deg: float) -> float:
     """Compass heading (clockwise from north, [0, 360)) of a paper heading in degrees west of north."""
-    return wrap_360(-y1_wfn_deg)
+    out = math.fmod(-y1_wfn_deg, 360.0)  # wrap_360(-y1), written out as in wrap_180
+    if out < 0.0:
+        out += 360.0
+    return 0.0 if out >= 360.0 else out
 
 
 def heading_cw_to_y1_wfn_deg(heading_cw_deg: float) -> float:

@@ -105,6 +105,8 @@ class BoatCore:
         self.last_now_s = float(now_s)
         self.dt_s = float(config.physics_dt_s if config.sail is None else config.sail.physics_dt_s)
         self.steps = 0
+        #: the step at which :meth:`refresh_state` last copied the physics into ``state``
+        self._state_steps = -1
         self._guidance_every = max(1, round(GUIDANCE_PERIOD_S / self.dt_s))
         self._next_guidance_step = 0
         #: navigator ticks until its next update; 0 = at the next guidance tick
@@ -440,7 +442,7 @@ class BoatCore:
     @property
     def heading_cw_deg(self) -> float:
         """Compass heading now, degrees clockwise from north in [0, 360)."""
-        return angles.y1_wfn_to_heading_cw_deg(self.physics.y1_wfn_deg)
+        return self.physics.heading_cw_deg
 
     @property
     def lat_lon_deg(self) -> tuple[float, float]:
@@ -457,19 +459,20 @@ class BoatCore:
         st = self.state
         physics = self.physics
         st.t_s = t_s
-        st.y1_wfn_deg = y1 = physics.y1_wfn_deg
+        st.y1_wfn_deg = physics.y1_wfn_deg
         st.rate_wfn_deg_s = physics.rate_wfn_deg_s
-        st.heading_cw_deg = angles.y1_wfn_to_heading_cw_deg(y1)
-        st.north_m = self.north_m
-        st.east_m = self.east_m
+        st.heading_cw_deg = physics.heading_cw_deg
+        st.north_m = physics.north_m
+        st.east_m = physics.east_m
         st.speed_m_s = physics.speed_m_s
+        self._state_steps = self.steps
 
     def advance(self, now_s: float, guidance_tick: Callable[[float], None]) -> None:
         """Step physics in fixed steps up to ``now_s`` (time never runs backwards).
 
-        ``guidance_tick(t_s)`` runs every guidance period; between two ticks the set point or rudder is
-        fixed and the physics runs the chunk of steps in one call, with the motor's speed (the paper's
-        boat) as the arming state gives it at the chunk's start.
+        ``guidance_tick(t_s)`` runs every guidance period, ``state`` refreshed to ``t_s`` first; between two
+        ticks the set point or rudder is fixed and the physics runs the chunk of steps in one call, with the
+        motor's speed (the paper's boat) as the arming state gives it at the chunk's start.
         """
         if not now_s > self.last_now_s:  # also refuses NaN
             return
@@ -485,7 +488,10 @@ class BoatCore:
         while steps < target:
             if steps >= self._next_guidance_step:
                 self.steps = steps
-                guidance_tick(boot_s + steps * dt)
+                t_s = boot_s + steps * dt
+                if self._state_steps != steps:  # not yet copied at the end of the last advance
+                    self.refresh_state(t_s)
+                guidance_tick(t_s)
                 self._next_guidance_step = steps + self._guidance_every
                 self._follow_speed()
             next_tick = self._next_guidance_step

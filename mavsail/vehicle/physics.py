@@ -15,6 +15,7 @@ heading set point (the paper's y1, degrees west of north) or a rudder angle held
 from __future__ import annotations
 
 import math
+from math import cos, fmod, sin
 from typing import Any, Protocol
 
 from mavsail import angles
@@ -31,6 +32,8 @@ SPEED_RISE_TAU_S = 2.0
 SPEED_COAST_TAU_S = 1.25
 #: below this the speed is taken as reached (the first-order approach never quite gets there)
 _SPEED_SNAP_M_S = 0.005
+#: math.radians(x) is x times this, to the bit
+_RAD_PER_DEG = math.pi / 180.0
 
 
 class BoatPhysics(Protocol):
@@ -48,6 +51,10 @@ class BoatPhysics(Protocol):
 
     @property
     def rate_wfn_deg_s(self) -> float: ...
+
+    @property
+    def heading_cw_deg(self) -> float:
+        """The compass heading of ``y1_wfn_deg``, degrees clockwise from north in [0, 360)."""
 
     @property
     def rudder_left_deg(self) -> float: ...
@@ -91,9 +98,11 @@ class PaperPhysics:
         self.dt_s = dt_s
         self.north_m = 0.0
         self.east_m = 0.0
-        #: the stepper's heading and yaw rate, copied after each :meth:`run` (read many times between two)
+        #: the stepper's heading and yaw rate, copied after each :meth:`run` (read many times between two),
+        #: and the heading as a compass heading, converted once per run for all its readers
         self.y1_wfn_deg = stepper.y1_wfn_deg
         self.rate_wfn_deg_s = stepper.rate_wfn_deg_s
+        self.heading_cw_deg = angles.y1_wfn_to_heading_cw_deg(self.y1_wfn_deg)
         #: the speed of the model the stepper runs, m/s
         self.model_speed_m_s = stepper.model.boat.speed_m_s
 
@@ -107,7 +116,7 @@ class PaperPhysics:
         return self.stepper.rudder_left_deg
 
     def ground_velocity_ne_m_s(self) -> tuple[float, float]:
-        h = math.radians(angles.y1_wfn_to_heading_cw_deg(self.y1_wfn_deg))
+        h = self.heading_cw_deg * _RAD_PER_DEG
         v = self.speed_m_s
         return v * math.cos(h), v * math.sin(h)
 
@@ -115,12 +124,14 @@ class PaperPhysics:
         return self.speed_m_s
 
     def course_cw_deg(self) -> float:
-        return angles.y1_wfn_to_heading_cw_deg(self.y1_wfn_deg)
+        return self.heading_cw_deg
 
     def roll_deg(self) -> float:
         return 0.0
 
     def run(self, n: int, setpoint_wfn_deg: float | None, rudder_left_deg: float) -> None:
+        # called once per chunk (about 55 times a simulated second): angles.y1_wfn_to_heading_cw_deg and
+        # math.radians are written out here, with the same arithmetic
         stepper = self.stepper
         y1_start = stepper.y1_wfn_deg
         if setpoint_wfn_deg is None:
@@ -129,13 +140,20 @@ class PaperPhysics:
             stepper.run(setpoint_wfn_deg, n)
         self.y1_wfn_deg = y1_end = stepper.y1_wfn_deg
         self.rate_wfn_deg_s = stepper.rate_wfn_deg_s
+        heading = fmod(-y1_end, 360.0)
+        if heading < 0.0:
+            heading += 360.0
+        self.heading_cw_deg = 0.0 if heading >= 360.0 else heading
         # y1 is continuous, so the mean of the two ends is the mean heading of the chunk
-        h = math.radians(angles.y1_wfn_to_heading_cw_deg(0.5 * (y1_start + y1_end)))
+        mean = fmod(-0.5 * (y1_start + y1_end), 360.0)
+        if mean < 0.0:
+            mean += 360.0
+        h = (0.0 if mean >= 360.0 else mean) * _RAD_PER_DEG
         duration_s = self.dt_s * n
         v0 = self.speed_m_s
         run_m = v0 * duration_s if v0 == self.drive_m_s else self._run_m(duration_s)  # at speed: no lag
-        self.north_m += run_m * math.cos(h)
-        self.east_m += run_m * math.sin(h)
+        self.north_m += run_m * cos(h)
+        self.east_m += run_m * sin(h)
 
     def _run_m(self, duration_s: float) -> float:
         """Distance run in ``duration_s`` as the speed moves towards the drive (exact for a first-order
@@ -198,6 +216,10 @@ class SailingPhysics:
     @property
     def rate_wfn_deg_s(self) -> float:
         return self.boat.rate_wfn_deg_s
+
+    @property
+    def heading_cw_deg(self) -> float:
+        return angles.y1_wfn_to_heading_cw_deg(self.boat.y1_wfn_deg)
 
     @property
     def rudder_left_deg(self) -> float:

@@ -57,9 +57,9 @@ class Pilot:
         return Pose(st.north_m, st.east_m, st.heading_cw_deg, st.speed_m_s)
 
     def tick(self, t_s: float) -> None:
-        """Once per guidance period: run the navigator if due, then ask the mode for a set point or rudder."""
+        """Once per guidance period (``core.state`` refreshed to ``t_s``): run the navigator if due, then ask
+        the mode for a set point or rudder."""
         core = self.core
-        core.refresh_state(t_s)
         sailor = self.sailor
         if sailor is not None:
             sailor.trim()  # armed or not, as ArduPilot's sailboat trims its sail

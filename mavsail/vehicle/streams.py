@@ -150,11 +150,13 @@ class StreamTable:
         out: list[int] = []
         earliest_s = math.inf  # the new earliest next_s, found in the same pass (plain loops: called often)
         for stream in self._ordered:
-            if stream.next_s <= now_s:
+            next_s = stream.next_s
+            if next_s <= now_s:
                 out.append(stream.msg_id)
                 stream.reschedule(now_s)
-            if stream.next_s < earliest_s:
-                earliest_s = stream.next_s
+                next_s = stream.next_s
+            if next_s < earliest_s:
+                earliest_s = next_s
         self._earliest_s = earliest_s
         return out
 

@@ -74,6 +74,13 @@ EKF_FLAGS_GOOD = (
 #: rejection threshold
 EKF_VARIANCES = (0.006, 0.005, 0.015, 0.005, 0.0)
 _PWM_CENTRE = 1500
+#: SERVO_OUTPUT_RAW's outputs after the throttle's (servo4..16): DO_SET_SERVO's, 0 until it moves them
+_SPARE_CHANNELS = tuple(range(4, SERVO_CHANNELS + 1))
+_NO_SPARES = (0,) * len(_SPARE_CHANNELS)
+#: RC_CHANNELS 5..18: no pilot input
+_NO_RC = (0,) * 14
+#: math.radians(x) is x times this, to the bit
+_RAD_PER_DEG = math.pi / 180.0
 #: how often a sailing boat sends WIND by default, seconds
 WIND_INTERVAL_S = 1.0
 
@@ -91,6 +98,7 @@ class Telemetry(Part):
         self.arming = arming
         self.pilot = pilot
         self.services = services
+        self._boot_s = core.boot_s
         #: stream tables by link number; the key None (before set_links) serves every link at once
         self._tables: dict[int | None, StreamTable] = {None: StreamTable(core.boot_s)}
         self.builders: dict[int, Callable[[float], Any]] = {
@@ -161,6 +169,15 @@ class Telemetry(Part):
 
     def poll(self, now_s: float) -> list[Outgoing]:
         out: list[Outgoing] = []
+        if len(self._tables) == 1:  # one table serves every link (the usual case): each message once
+            link, table = next(iter(self._tables.items()))
+            builders = self.builders
+            for msg_id in table.due(now_s):
+                builder = builders.get(msg_id)
+                msg = None if builder is None else builder(now_s)
+                if msg is not None:
+                    out.append((link, msg))
+            return out
         built: dict[int, Any] = {}
         for link, table in self._tables.items():
             for msg_id in table.due(now_s):
@@ -197,10 +214,10 @@ class Telemetry(Part):
         return build
 
     def _time_boot_ms(self, now_s: float) -> int:
-        return int((now_s - self.core.boot_s) * 1000.0) & 0xFFFFFFFF
+        return int((now_s - self._boot_s) * 1000.0) & 0xFFFFFFFF
 
     def _time_boot_us(self, now_s: float) -> int:
-        return int((now_s - self.core.boot_s) * 1e6)
+        return int((now_s - self._boot_s) * 1e6)
 
     def autopilot_version(self) -> mavlink.MAVLink_autopilot_version_message:
         """AUTOPILOT_VERSION: capabilities, ArduPilot's version number, a uid from the sysid."""
@@ -231,22 +248,27 @@ class Telemetry(Part):
             m.MAV_TYPE_SURFACE_BOAT, m.MAV_AUTOPILOT_ARDUPILOTMEGA, base, mode.number, status, 3
         )
 
-    def _velocity_ne_m_s(self) -> tuple[float, float]:
-        return self.core.physics.ground_velocity_ne_m_s()  # over the ground: with leeway and current
-
+    # the builders below run for every message streamed (ATTITUDE ten times a simulated second): each reads
+    # the physics once, with the boot time and the degrees-to-radians factor at hand
     def _attitude(self, now_s: float) -> Any:
         physics = self.core.physics
-        yaw = math.radians(angles.wrap_180(self.core.heading_cw_deg))
-        rate = math.radians(angles.rate_wfn_to_cw_deg_s(physics.rate_wfn_deg_s))
-        roll = math.radians(physics.roll_deg())  # the heel
-        return m.MAVLink_attitude_message(self._time_boot_ms(now_s), roll, 0.0, yaw, 0.0, 0.0, rate)
+        return m.MAVLink_attitude_message(
+            int((now_s - self._boot_s) * 1000.0) & 0xFFFFFFFF,
+            physics.roll_deg() * _RAD_PER_DEG,  # the heel
+            0.0,
+            angles.wrap_180(physics.heading_cw_deg) * _RAD_PER_DEG,
+            0.0,
+            0.0,
+            angles.rate_wfn_to_cw_deg_s(physics.rate_wfn_deg_s) * _RAD_PER_DEG,
+        )
 
     def _global_position_int(self, now_s: float) -> Any:
         core = self.core
-        lat, lon = core.lat_lon_deg
-        vn, ve = self._velocity_ne_m_s()
+        physics = core.physics
+        lat, lon = core.plane.to_lat_lon(physics.north_m, physics.east_m)
+        vn, ve = physics.ground_velocity_ne_m_s()  # over the ground: with leeway and current
         return m.MAVLink_global_position_int_message(
-            self._time_boot_ms(now_s),
+            int((now_s - self._boot_s) * 1000.0) & 0xFFFFFFFF,
             int(round(lat * 1e7)),
             int(round(lon * 1e7)),
             int(round(core.home_alt_m * 1000.0)),
@@ -254,15 +276,16 @@ class Telemetry(Part):
             int(round(vn * 100.0)),
             int(round(ve * 100.0)),
             0,
-            int(round(self.core.heading_cw_deg * 100.0)) % 36000,
+            int(round(physics.heading_cw_deg * 100.0)) % 36000,
         )
 
     def _local_position_ned(self, now_s: float) -> Any:
         # north/east of the tangent plane's origin (the first home, like ArduPilot's EKF origin); z 0
-        vn, ve = self._velocity_ne_m_s()
-        core = self.core
+        physics = self.core.physics
+        vn, ve = physics.ground_velocity_ne_m_s()
         return m.MAVLink_local_position_ned_message(
-            self._time_boot_ms(now_s), core.north_m, core.east_m, 0.0, vn, ve, 0.0
+            int((now_s - self._boot_s) * 1000.0) & 0xFFFFFFFF, physics.north_m, physics.east_m, 0.0, vn, ve,
+            0.0
         )
 
     def _extended_sys_state(self, now_s: float) -> Any:
@@ -271,25 +294,27 @@ class Telemetry(Part):
 
     def _vfr_hud(self, now_s: float) -> Any:
         # airspeed: the speed through the water (a boat's log); groundspeed over the ground (GPS)
-        physics = self.core.physics
+        core = self.core
+        physics = core.physics
         return m.MAVLink_vfr_hud_message(
-            physics.speed_m_s, physics.ground_speed_m_s(), int(round(self.core.heading_cw_deg)) % 360, 0,
-            self.core.home_alt_m, 0.0
+            physics.speed_m_s, physics.ground_speed_m_s(), int(round(physics.heading_cw_deg)) % 360, 0,
+            core.home_alt_m, 0.0
         )
 
     def _gps_raw_int(self, now_s: float) -> Any:
         core = self.core
-        lat, lon = core.lat_lon_deg
+        physics = core.physics
+        lat, lon = core.plane.to_lat_lon(physics.north_m, physics.east_m)
         return m.MAVLink_gps_raw_int_message(
-            self._time_boot_us(now_s),
+            int((now_s - self._boot_s) * 1e6),
             m.GPS_FIX_TYPE_3D_FIX,
             int(round(lat * 1e7)),
             int(round(lon * 1e7)),
             int(round(core.home_alt_m * 1000.0)),
             80,
             120,
-            int(round(core.physics.ground_speed_m_s() * 100.0)),
-            int(round(core.physics.course_cw_deg() * 100.0)) % 36000,  # course over the ground
+            int(round(physics.ground_speed_m_s() * 100.0)),
+            int(round(physics.course_cw_deg() * 100.0)) % 36000,  # course over the ground
             14,
         )
 
@@ -341,19 +366,19 @@ class Telemetry(Part):
         )
 
     def _rudder_pwm(self) -> int:
-        limit = self.core.param("RUDDER_LIMIT")
-        pwm = _PWM_CENTRE - 500.0 * self.core.physics.rudder_left_deg / limit
+        core = self.core
+        pwm = _PWM_CENTRE - 500.0 * core.physics.rudder_left_deg / core.param("RUDDER_LIMIT")
         return int(round(min(2000.0, max(1000.0, pwm))))
 
     def _servo_output_raw(self, now_s: float) -> Any:
         spare = self.core.servo_pwm
         return m.MAVLink_servo_output_raw_message(
-            self._time_boot_us(now_s) & 0xFFFFFFFF,
+            int((now_s - self._boot_s) * 1e6) & 0xFFFFFFFF,
             0,
             self._rudder_pwm(),
             spare.get(2, 0),
             _PWM_CENTRE,
-            *(spare.get(ch, 0) for ch in range(4, SERVO_CHANNELS + 1)),
+            *([spare.get(ch, 0) for ch in _SPARE_CHANNELS] if spare else _NO_SPARES),
         )
 
     def _rc_channels(self, now_s: float) -> Any:
@@ -361,7 +386,7 @@ class Telemetry(Part):
         ch1 = core.manual_pwm if now_s < core.manual_until_s else _PWM_CENTRE
         centre = _PWM_CENTRE
         return m.MAVLink_rc_channels_message(
-            self._time_boot_ms(now_s), 4, ch1, centre, centre, centre, *([0] * 14), 255
+            int((now_s - self._boot_s) * 1000.0) & 0xFFFFFFFF, 4, ch1, centre, centre, centre, *_NO_RC, 255
         )
 
     def _nav_controller_output(self, now_s: float) -> Any:

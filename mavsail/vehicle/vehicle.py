@@ -105,6 +105,9 @@ class Vehicle:
             self._timed += (self._commands,)
         if core.faults.first("connection.reboot") is not None:
             self._timed += (self._arming,)
+        # the bound methods, looked up once: the shell asks for the deadline and polls many times a second
+        self._polls = tuple(part.poll for part in self._timed)
+        self._deadlines = tuple(part.next_deadline for part in self._timed)
         self._dispatch: dict[str, Any] = dispatch_table(
             (self._failsafe, self._commands, self._params, self._telemetry, self._services, self._setpoints)
         )
@@ -142,14 +145,21 @@ class Vehicle:
 
     def poll(self, now_s: float) -> list[Outgoing]:
         """Advance physics to ``now_s``, run the timers and return the telemetry due by then."""
-        self._advance(now_s)
-        now_s = self._core.last_now_s
+        core = self._core
+        core.advance(now_s, self._pilot.tick)
+        now_s = core.last_now_s
         out: list[Outgoing] = []
-        self._outbox.drain_into(out)
-        for part in self._timed:
-            out.extend(part.poll(now_s))
-        self._outbox.drain_into(out)
-        out.extend(self._telemetry.poll(now_s))
+        outbox = self._outbox
+        outbox.drain_into(out)
+        for poll in self._polls:
+            due = poll(now_s)
+            if due:
+                out.extend(due)
+        outbox.drain_into(out)
+        due = self._telemetry.poll(now_s)
+        if not out:
+            return due
+        out.extend(due)
         return out
 
     def next_deadline(self) -> float:
@@ -157,10 +167,10 @@ class Vehicle:
         if self._outbox:
             return self._core.last_now_s
         deadline = self._telemetry.next_deadline()
-        for part in self._timed:
-            part_deadline = part.next_deadline()
-            if part_deadline is not None and part_deadline < deadline:
-                deadline = part_deadline
+        for part_deadline in self._deadlines:
+            part_s = part_deadline()
+            if part_s < deadline:
+                deadline = part_s
         return deadline
 
     def set_links(self, link_numbers: Iterable[int]) -> None:

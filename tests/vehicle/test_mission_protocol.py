@@ -376,12 +376,12 @@ def test_timeout_cancels_and_keeps_the_old_mission(mm: MissionManager, wire: Wir
     cancel = []
     while not cancel:
         t = mm.next_deadline()
-        assert t is not None
+        assert t < math.inf
         cancel = [m for _, m in wire.down(mm.poll(t)) if m.get_type() == "MISSION_ACK"]
     assert t == pytest.approx(10.2 + UPLOAD_TIMEOUT_S)
     assert cancel[0].type == M.MAV_MISSION_OPERATION_CANCELLED
     assert mm.items(0) == before and mm.version(0) == 1
-    assert mm.next_deadline() is None and not mm.upload_in_progress
+    assert mm.next_deadline() == math.inf and not mm.upload_in_progress
     assert send(mm, wire, new[2], t + 0.1) == []  # late items of the dead upload are ignored
 
 

@@ -12,6 +12,7 @@ station starting again drops what it sent so far (ArduPilot does the same).
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
@@ -195,12 +196,12 @@ class MissionManager:
             out.extend(transfer.poll(now_s))
         return out
 
-    def next_deadline(self) -> float | None:
-        """The next time :meth:`poll` has something to do, or None when no upload is in progress."""
-        deadline = None
+    def next_deadline(self) -> float:
+        """The next time :meth:`poll` has something to do; ``math.inf`` when no upload is in progress."""
+        deadline = math.inf
         for transfer in self._transfers.values():  # asked at every poll: a loop, no list
             d = transfer.next_deadline()
-            if d is not None and (deadline is None or d < deadline):
+            if d < deadline:
                 deadline = d
         return deadline
 

@@ -31,6 +31,7 @@ Errors are answered with the matching ``MISSION_ACK`` type: an item ahead of the
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -170,11 +171,11 @@ class ItemTransfer:
         """Drop the upload in progress (the previous list stays)."""
         self._upload = None
 
-    def next_deadline(self) -> float | None:
-        """The next time :meth:`poll` has something to do, or None when no upload is in progress."""
+    def next_deadline(self) -> float:
+        """The next time :meth:`poll` has something to do; ``math.inf`` when no upload is in progress."""
         up = self._upload
         if up is None:
-            return None
+            return math.inf
         return min(up.last_request_s + self._retry_s, up.last_receive_s + self._timeout_s)
 
     def poll(self, now_s: float) -> list[Outgoing]:
