@@ -28,7 +28,8 @@ from mavsail.vehicle import params as params_mod
 from mavsail.vehicle.arming import ARM_MAGIC_FORCE, REBOOT_MAGIC_FORCE, Arming
 from mavsail.vehicle.core import BoatCore, Part, finite, valid_lat_lon
 from mavsail.vehicle.mission import GLOBAL_FRAMES
-from mavsail.vehicle.modeswitch import MODE, Modes
+from mavsail.vehicle.modes import ROVER_MODE_NUMBERS
+from mavsail.vehicle.modeswitch import Modes
 from mavsail.vehicle.outbox import ALL_LINKS, Outgoing, command_ack
 from mavsail.vehicle.param_protocol import ParamProtocol
 from mavsail.vehicle.pilot import Pilot
@@ -186,8 +187,8 @@ class Commands(Part):
             c.MAV_CMD_SET_MESSAGE_INTERVAL: self._set_message_interval,
             c.MAV_CMD_GET_MESSAGE_INTERVAL: self._get_message_interval,
             c.MAV_CMD_GET_HOME_POSITION: self._get_home_position,
-            c.MAV_CMD_NAV_RETURN_TO_LAUNCH: self._mode_command(MODE["RTL"]),
-            c.MAV_CMD_MISSION_START: self._mode_command(MODE["AUTO"]),
+            c.MAV_CMD_NAV_RETURN_TO_LAUNCH: self._mode_command(ROVER_MODE_NUMBERS["RTL"]),
+            c.MAV_CMD_MISSION_START: self._mode_command(ROVER_MODE_NUMBERS["AUTO"]),
             c.MAV_CMD_DO_SET_MISSION_CURRENT: self._set_mission_current,
             c.MAV_CMD_DO_FENCE_ENABLE: self._fence_enable,
             c.MAV_CMD_DO_SET_SERVO: self._do_set_servo,
@@ -381,7 +382,7 @@ class Commands(Part):
         lat, lon = c.lat_lon_deg()
         if not valid_lat_lon(lat, lon) or not finite(c.p2):
             return _DENIED, []
-        guided_number = MODE["GUIDED"]
+        guided_number = ROVER_MODE_NUMBERS["GUIDED"]
         if int(c.p2) & mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE and self.core.mode.number != guided_number:
             result = self.modes.change(guided_number, now_s)
             if result != _ACCEPTED:

@@ -50,7 +50,9 @@ SERVO_CHANNELS = 16
 FUNCTION_CHANNELS = (1, 3)
 #: a sailing boat's mainsail output (ArduPilot's SERVO4_FUNCTION 89), also not DO_SET_SERVO's
 SAIL_CHANNEL = 4
-__all__ = ["SPEED_COAST_TAU_S", "SPEED_RISE_TAU_S", "BoatCore", "Part"]
+__all__ = ["SPEED_COAST_TAU_S", "SPEED_RISE_TAU_S", "BoatCore", "Part", "Steer"]
+#: what a guidance tick steers by: (heading set point, paper frame, or None; the rudder held without one)
+Steer = tuple[float | None, float]
 #: the yaw model the physics runs follows the real speed once it has moved this fraction of the commanded
 #: speed (rudder force grows with V^2 and damping with V: a 1% step changes them by at most 2%)
 _MODEL_SPEED_STEP = 0.01
@@ -131,9 +133,9 @@ class BoatCore:
         self.state = modes_mod.BoatState(self.plane)
         self.state.wp_radius_m = self.param("WP_RADIUS")
         self.state.loiter_radius_m = self.param("LOIT_RADIUS")
-        self._use_rudder = True
-        self._rudder_cmd_left_deg = 0.0
-        self._setpoint_wfn_deg = y1_0
+        #: what the physics steers by until the next guidance tick: (heading set point, None for the rudder;
+        #: the rudder held when there is no set point), as the last tick returned it
+        self._steer: tuple[float | None, float] = (None, 0.0)
         self.manual_rudder_left_deg = 0.0
         self.manual_pwm = 1500
         self.manual_until_s = -math.inf
@@ -414,16 +416,6 @@ class BoatCore:
         """The pilot's rudder at ``t_s``, centred once the override has lapsed."""
         return self.manual_rudder_left_deg if t_s < self.manual_until_s else 0.0
 
-    def steer_rudder(self, rudder_left_deg: float) -> None:
-        """Hold the rudder at ``rudder_left_deg`` until the next guidance tick (no control law)."""
-        self._use_rudder = True
-        self._rudder_cmd_left_deg = rudder_left_deg
-
-    def steer_to(self, setpoint_wfn_deg: float) -> None:
-        """Steer the paper's rudder law to ``setpoint_wfn_deg`` until the next guidance tick."""
-        self._use_rudder = False
-        self._setpoint_wfn_deg = setpoint_wfn_deg
-
     # --- physics ------------------------------------------------------------------------------------------
     @property
     def time_s(self) -> float:
@@ -467,12 +459,14 @@ class BoatCore:
         st.speed_m_s = physics.speed_m_s
         self._state_steps = self.steps
 
-    def advance(self, now_s: float, guidance_tick: Callable[[float], None]) -> None:
+    def advance(self, now_s: float, guidance_tick: Callable[[float], Steer]) -> None:
         """Step physics in fixed steps up to ``now_s`` (time never runs backwards).
 
-        ``guidance_tick(t_s)`` runs every guidance period, ``state`` refreshed to ``t_s`` first; between two
-        ticks the set point or rudder is fixed and the physics runs the chunk of steps in one call, with the
-        motor's speed (the paper's boat) as the arming state gives it at the chunk's start.
+        ``guidance_tick(t_s)`` runs every guidance period, ``state`` refreshed to ``t_s`` first, and returns
+        what to steer by until the next tick: ``(setpoint_wfn_deg, rudder_left_deg)``, the paper's rudder law
+        to a heading set point, or with a set point of None the rudder held at ``rudder_left_deg``. Between
+        two ticks the physics runs the chunk of steps in one call, with the motor's speed (the paper's boat)
+        as the arming state gives it at the chunk's start.
         """
         if not now_s > self.last_now_s:  # also refuses NaN
             return
@@ -485,22 +479,20 @@ class BoatCore:
             return
         physics = self.physics
         run = physics.run
+        next_tick = self._next_guidance_step
+        setpoint_wfn_deg, rudder_left_deg = self._steer
         while steps < target:
-            if steps >= self._next_guidance_step:
+            if steps >= next_tick:
                 self.steps = steps
                 t_s = boot_s + steps * dt
                 if self._state_steps != steps:  # not yet copied at the end of the last advance
                     self.refresh_state(t_s)
-                guidance_tick(t_s)
-                self._next_guidance_step = steps + self._guidance_every
+                self._steer = setpoint_wfn_deg, rudder_left_deg = guidance_tick(t_s)
+                next_tick = self._next_guidance_step = steps + self._guidance_every
                 self._follow_speed()
-            next_tick = self._next_guidance_step
             n = (target if target < next_tick else next_tick) - steps
             physics.drive_m_s = self.target_speed_m_s if self.armed else 0.0  # drive_speed_m_s(), inline
-            if self._use_rudder:
-                run(n, None, self._rudder_cmd_left_deg)
-            else:
-                run(n, self._setpoint_wfn_deg, 0.0)
+            run(n, setpoint_wfn_deg, rudder_left_deg)
             steps += n
         self.steps = steps
         self.refresh_state(boot_s + steps * dt)

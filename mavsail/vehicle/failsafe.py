@@ -16,7 +16,8 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mavsail.vehicle.core import BoatCore, Part
-from mavsail.vehicle.modeswitch import MODE, Modes
+from mavsail.vehicle.modes import ROVER_MODE_NUMBERS
+from mavsail.vehicle.modeswitch import Modes
 from mavsail.vehicle.outbox import Outgoing
 
 
@@ -78,10 +79,11 @@ class GcsFailsafe(Part):
             return
         if (
             core.param("FS_GCS_ENABLE") == FS_GCS_ENABLED_CONTINUE_MISSION
-            and core.mode.number == MODE["AUTO"]
+            and core.mode.number == ROVER_MODE_NUMBERS["AUTO"]
         ):
             return
-        target = MODE["RTL"] if action in (FsAction.RTL, FsAction.SMART_RTL_OR_RTL) else MODE["HOLD"]
+        rtl = action in (FsAction.RTL, FsAction.SMART_RTL_OR_RTL)
+        target = ROVER_MODE_NUMBERS["RTL"] if rtl else ROVER_MODE_NUMBERS["HOLD"]
         if core.mode.number != target:
             self.modes.change(target, now_s)
 

@@ -293,22 +293,24 @@ class GuidedMode(Mode):
         if dt < 0.0:
             dt = 0.0
         self._last_update_s = now_s
-        st = self.state
-        if self._navigating():
-            heading = self.navigator.last_output.heading_cw_deg
-            if heading is not None:
-                self._sp_wfn_deg = st.setpoint_for_heading_cw_deg(heading)
-        elif self._position_ne_m is not None:
-            n, e = self._position_ne_m
-            if geo.distance_m(st.north_m, st.east_m, n, e) <= st.wp_radius_m:
+        position = self._position_ne_m
+        if position is not None:
+            st = self.state
+            if self.navigator.activity == "guided":  # _navigating(), at 50 Hz
+                heading = self.navigator.last_output.heading_cw_deg
+                if heading is not None:
+                    self._sp_wfn_deg = st.setpoint_for_heading_cw_deg(heading)
+            elif geo.distance_m(st.north_m, st.east_m, *position) <= st.wp_radius_m:
                 self._position_ne_m = None
                 self._reached = True
                 self._sp_wfn_deg = st.y1_wfn_deg
             else:
+                n, e = position
                 self._sp_wfn_deg = st.setpoint_for_heading_cw_deg(
                     geo.bearing_cw_deg(n - st.north_m, e - st.east_m)
                 )
         elif self._rate_wfn_deg_s is not None:
+            st = self.state
             sp = self._sp_wfn_deg + self._rate_wfn_deg_s * dt
             lead = self.RATE_LEAD_LIMIT_DEG
             self._sp_wfn_deg = min(max(sp, st.y1_wfn_deg - lead), st.y1_wfn_deg + lead)

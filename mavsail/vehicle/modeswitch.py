@@ -12,15 +12,15 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mavsail.vehicle import modes as modes_mod
 from mavsail.vehicle.core import BoatCore, Part
+from mavsail.vehicle.modes import ROVER_MODE_NUMBERS
 from mavsail.vehicle.navigation import NAVIGATOR_MODES, NavigatorMode
 from mavsail.vehicle.outbox import ALL_LINKS, Outgoing
 
 for _cls in NAVIGATOR_MODES:
     modes_mod.register_mode(_cls)
 
-MODE = modes_mod.ROVER_MODE_NUMBERS
 #: modes whose entry puts the speed back to CRUISE_SPEED (Rover: AUTO, GUIDED, RTL, LOITER)
-DEFAULT_SPEED_MODES = frozenset(MODE[name] for name in ("AUTO", "GUIDED", "RTL", "LOITER"))
+DEFAULT_SPEED_MODES = frozenset(ROVER_MODE_NUMBERS[name] for name in ("AUTO", "GUIDED", "RTL", "LOITER"))
 
 
 class Modes(Part):
@@ -35,7 +35,7 @@ class Modes(Part):
             else:
                 self.by_number[number] = cls(core.state)
         initial = int(core.param("INITIAL_MODE"))
-        core.mode = self.by_number.get(initial, self.by_number[MODE["MANUAL"]])
+        core.mode = self.by_number.get(initial, self.by_number[ROVER_MODE_NUMBERS["MANUAL"]])
         core.mode.enter(core.boot_s)
         self._apply_guided_timeout()
         core.param_listeners.append(self._on_param)
@@ -45,7 +45,7 @@ class Modes(Part):
             self._apply_guided_timeout()
 
     def _apply_guided_timeout(self) -> None:
-        guided = self.by_number[MODE["GUIDED"]]
+        guided = self.by_number[ROVER_MODE_NUMBERS["GUIDED"]]
         if isinstance(guided, modes_mod.GuidedMode):
             # the timer watches the script that streams the targets, which streams on the wall clock
             guided.timeout_s = self.core.link_s(self.core.param("GUID_TIMEOUT"))
@@ -58,7 +58,7 @@ class Modes(Part):
     def change(self, number: int, now_s: float) -> int:
         """Switch to mode ``number``; return the MAV_RESULT (a refusal says why in a STATUSTEXT)."""
         core = self.core
-        if number not in MODE.values():
+        if number not in ROVER_MODE_NUMBERS.values():
             return mavlink.MAV_RESULT_DENIED
         mode = self.by_number.get(number)
         if mode is None:

@@ -12,8 +12,9 @@ import logging
 from typing import TYPE_CHECKING, Any
 
 from mavsail.vehicle import params as params_mod
-from mavsail.vehicle.core import BoatCore
-from mavsail.vehicle.modeswitch import MODE, Modes
+from mavsail.vehicle.core import BoatCore, Steer
+from mavsail.vehicle.modes import ROVER_MODE_NUMBERS
+from mavsail.vehicle.modeswitch import Modes
 from mavsail.vehicle.navigation import Pose
 
 if TYPE_CHECKING:
@@ -24,6 +25,9 @@ log = logging.getLogger("mavsail.vehicle")
 #: the navigator runs on every this many guidance ticks (10 Hz), and at once after a command, a mode change
 #: or a list upload; the modes refresh their set point from its last output at the full 50 Hz
 NAVIGATOR_EVERY_TICKS = 5
+_GUIDED = ROVER_MODE_NUMBERS["GUIDED"]
+#: no control law, the rudder at trim (disarmed)
+_RUDDER_AT_TRIM: Steer = (None, 0.0)
 _NAV_PARAM_NAMES = frozenset({"WP_RADIUS", "LOIT_RADIUS", "MIS_DONE_BEHAVE", "FENCE_ENABLE", "FENCE_ACTION"})
 
 
@@ -56,38 +60,40 @@ class Pilot:
         st = self.core.state
         return Pose(st.north_m, st.east_m, st.heading_cw_deg, st.speed_m_s)
 
-    def tick(self, t_s: float) -> None:
+    def tick(self, t_s: float) -> Steer:
         """Once per guidance period (``core.state`` refreshed to ``t_s``): run the navigator if due, then ask
-        the mode for a set point or rudder."""
+        the mode for a set point or rudder; return what to steer by (:meth:`BoatCore.advance`)."""
         core = self.core
         sailor = self.sailor
         if sailor is not None:
             sailor.trim()  # armed or not, as ArduPilot's sailboat trims its sail
         # disarmed, the rudder sits at trim; a disarmed sailing boat in GUIDED still steers and sails, as
         # ArduPilot's sailboat SITL does
-        if not core.armed and not (sailor is not None and core.mode.number == MODE["GUIDED"]):
+        if not core.armed and (sailor is None or core.mode.number != _GUIDED):
             core.nav_ticks_left = 0  # armed again: the navigator runs on the first tick
-            core.steer_rudder(0.0)
-            return
-        self._navigate(t_s)
-        sp = core.mode.setpoint_wfn_deg(t_s)
-        if sp is None:
-            core.steer_rudder(core.manual_rudder_at(t_s))
-        elif sailor is not None:
-            core.steer_to(sailor.steer(t_s, sp))
-        else:
-            core.steer_to(sp)
-
-    def _navigate(self, t_s: float) -> None:
-        """One navigator update (missions, RTL, LOITER, GUIDED to a place, the fence) and its events."""
-        core = self.core
+            return _RUDDER_AT_TRIM
         nav = core.navigator
         changed = nav.sync(core.mission)
-        if not nav.has_work:
+        if nav.has_work:
+            self._navigate(t_s, changed)
+        else:  # nothing to steer, check or report: no update (HOLD, MANUAL, GUIDED by heading)
             core.nav_ticks_left = 0
-            return  # nothing to steer, check or report: skip the update (HOLD, MANUAL, GUIDED by heading)
-        # every NAVIGATOR_EVERY_TICKS ticks (10 Hz: the legs, circles and fence change slowly next to the
-        # 50 Hz heading loop), and at once when what it steers changed: an upload, a new activity or item
+        sp = core.mode.setpoint_wfn_deg(t_s)
+        if sp is None:
+            return None, core.manual_rudder_at(t_s)
+        if sailor is not None:
+            return sailor.steer(t_s, sp), 0.0
+        return sp, 0.0
+
+    def _navigate(self, t_s: float, changed: bool) -> None:
+        """One navigator update (missions, RTL, LOITER, GUIDED to a place, the fence) and its events.
+
+        Every NAVIGATOR_EVERY_TICKS ticks (10 Hz: the legs, circles and fence change slowly next to the 50 Hz
+        heading loop), and at once when what it steers changed (``changed``: a list or home was reloaded; a
+        new activity or item).
+        """
+        core = self.core
+        nav = core.navigator
         core.nav_ticks_left -= 1
         if core.nav_ticks_left > 0 and not changed and self._nav_key == (nav.activity, nav.current_seq):
             return
@@ -112,7 +118,7 @@ class Pilot:
             for link, msg in core.mission.event_messages(out, core.navigator.mission_state):
                 core.outbox.send(msg, link)
             if out.mode_request is not None:
-                number = MODE.get(out.mode_request)
+                number = ROVER_MODE_NUMBERS.get(out.mode_request)
                 if number is not None and number != core.mode.number:
                     self.modes.change(number, t_s)
 
@@ -129,7 +135,7 @@ class Pilot:
 
     def mission_mode(self) -> int:
         """MISSION_CURRENT.mission_mode: 1 while AUTO runs the mission."""
-        return int(self.core.mode.number == MODE["AUTO"])
+        return int(self.core.mode.number == ROVER_MODE_NUMBERS["AUTO"])
 
     def mission_current(self) -> Any:
         """A MISSION_CURRENT for now."""

@@ -23,7 +23,7 @@ from mavsail import angles
 from mavsail.model.sailing import KN_M_S
 from mavsail.model.wind import wind_over_water
 from mavsail.vehicle.core import BoatCore
-from mavsail.vehicle.modeswitch import MODE
+from mavsail.vehicle.modes import ROVER_MODE_NUMBERS
 from mavsail.vehicle.navigation import Activity
 from mavsail.vehicle.navigation.sailing import Course, SailingHelm, SailParams
 from mavsail.vehicle.physics import SailingPhysics
@@ -94,7 +94,7 @@ class Sailor:
         if hi < lo:
             lo, hi = hi, lo
         st = self.physics.state
-        if core.mode.number == MODE["HOLD"]:
+        if core.mode.number == ROVER_MODE_NUMBERS["HOLD"]:
             sheet = hi
         else:
             sheet = abs(st.awa_deg) - core.param("SAIL_ANGLE_IDEAL")
@@ -116,7 +116,7 @@ class Sailor:
             vn, ve = self.physics.ground_velocity_ne_m_s()
             rate = -vn * math.sin(math.radians(leg)) + ve * math.cos(math.radians(leg))
             return Course(desired_cw_deg, out.target_bearing_deg, out.xtrack_error_m, leg, rate)
-        return Course(desired_cw_deg, announce=core.mode.number == MODE["GUIDED"])
+        return Course(desired_cw_deg, announce=core.mode.number == ROVER_MODE_NUMBERS["GUIDED"])
 
     def steer(self, t_s: float, setpoint_wfn_deg: float) -> float:
         """The set point (paper frame) that sails the mode's ``setpoint_wfn_deg`` in the wind now."""

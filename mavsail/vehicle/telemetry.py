@@ -21,8 +21,8 @@ from mavsail import angles
 from mavsail.vehicle.arming import Arming
 from mavsail.vehicle.core import SERVO_CHANNELS, BoatCore, Part
 from mavsail.vehicle.failsafe import GcsFailsafe
-from mavsail.vehicle.modeswitch import MODE
-from mavsail.vehicle.outbox import Outgoing
+from mavsail.vehicle.modes import ROVER_MODE_NUMBERS
+from mavsail.vehicle.outbox import ALL_LINKS, Outgoing
 from mavsail.vehicle.pilot import Pilot
 from mavsail.vehicle.services import Services
 from mavsail.vehicle.streams import StreamTable, group_members
@@ -101,6 +101,10 @@ class Telemetry(Part):
         self._boot_s = core.boot_s
         #: stream tables by link number; the key None (before set_links) serves every link at once
         self._tables: dict[int | None, StreamTable] = {None: StreamTable(core.boot_s)}
+        #: the tables as a tuple, and the one table while a single one serves every link (polled at every
+        #: deadline: no dict walk)
+        self._table_list = tuple(self._tables.values())
+        self._single: StreamTable | None = self._tables[None]
         self.builders: dict[int, Callable[[float], Any]] = {
             m.MAVLINK_MSG_ID_HEARTBEAT: lambda now_s: self.heartbeat(),
             m.MAVLINK_MSG_ID_ATTITUDE: self._attitude,
@@ -143,6 +147,8 @@ class Telemetry(Part):
             return
         template = next(iter(self._tables.values()))
         self._tables = {n: template.copy() for n in numbers}
+        self._table_list = tuple(self._tables.values())
+        self._single = None
 
     @property
     def streams(self) -> StreamTable:
@@ -169,14 +175,14 @@ class Telemetry(Part):
 
     def poll(self, now_s: float) -> list[Outgoing]:
         out: list[Outgoing] = []
-        if len(self._tables) == 1:  # one table serves every link (the usual case): each message once
-            link, table = next(iter(self._tables.items()))
+        single = self._single
+        if single is not None:  # one table serves every link (the usual case): each message once
             builders = self.builders
-            for msg_id in table.due(now_s):
+            for msg_id in single.due(now_s):
                 builder = builders.get(msg_id)
                 msg = None if builder is None else builder(now_s)
                 if msg is not None:
-                    out.append((link, msg))
+                    out.append((ALL_LINKS, msg))
             return out
         built: dict[int, Any] = {}
         for link, table in self._tables.items():
@@ -189,8 +195,11 @@ class Telemetry(Part):
         return out
 
     def next_deadline(self) -> float:
+        single = self._single
+        if single is not None:
+            return single.next_deadline()
         deadline = math.inf  # asked at every poll: a loop, no generator
-        for table in self._tables.values():
+        for table in self._table_list:
             table_s = table.next_deadline()
             if table_s < deadline:
                 deadline = table_s
@@ -240,7 +249,7 @@ class Telemetry(Part):
             base |= m.MAV_MODE_FLAG_SAFETY_ARMED
         if self.failsafe.active:
             status = m.MAV_STATE_CRITICAL
-        elif mode.number == MODE["HOLD"]:
+        elif mode.number == ROVER_MODE_NUMBERS["HOLD"]:
             status = m.MAV_STATE_STANDBY
         else:
             status = m.MAV_STATE_ACTIVE

@@ -264,7 +264,12 @@ class Navigator:
     def has_work(self) -> bool:
         """False when an :meth:`update` has nothing to steer, check or report: idle, no fence loaded and
         no events waiting (HOLD, MANUAL, GUIDED by heading), so the guidance tick may skip it."""
-        return self.activity != Activity.IDLE or self._fence.loaded or bool(self._events)
+        if self.activity is not Activity.IDLE or self._fence.loaded:
+            return True
+        ev = self._events  # _Events.__bool__, written out: asked on every guidance tick
+        return bool(ev.reached or ev.texts or ev.servos) or ev.current_seq is not None or (
+            ev.mode_request is not None
+        )
 
     # ------------------------------------------------------------------ activities
     def start_mission(self, now_s: float, pose: Pose) -> bool:
