@@ -479,6 +479,7 @@ class BoatCore:
             return
         physics = self.physics
         run = physics.run
+        paper = not physics.sailing
         next_tick = self._next_guidance_step
         setpoint_wfn_deg, rudder_left_deg = self._steer
         while steps < target:
@@ -489,7 +490,8 @@ class BoatCore:
                     self.refresh_state(t_s)
                 self._steer = setpoint_wfn_deg, rudder_left_deg = guidance_tick(t_s)
                 next_tick = self._next_guidance_step = steps + self._guidance_every
-                self._follow_speed()
+                if paper and physics.speed_m_s != physics.model_speed_m_s:  # type: ignore[attr-defined]
+                    self._follow_speed()  # the speed changed since the model was set
             n = (target if target < next_tick else next_tick) - steps
             physics.drive_m_s = self.target_speed_m_s if self.armed else 0.0  # drive_speed_m_s(), inline
             run(n, setpoint_wfn_deg, rudder_left_deg)

@@ -66,7 +66,7 @@ class GcsFailsafe(Part):
 
     def poll(self, now_s: float) -> list[Outgoing]:
         """Trigger when due; what it says (and the mode change) goes through the outbox."""
-        if self.next_deadline() <= now_s:
+        if self._gcs_last_s is not None and self.next_deadline() <= now_s:  # no GCS seen: never due
             self._trigger(now_s)
         return []
 

@@ -85,21 +85,23 @@ class Outbox:
 
     def __init__(self, statustext: StatusText | None = None) -> None:
         self.statustext_builder = statustext if statustext is not None else StatusText()
-        self._pending: list[Outgoing] = []
+        #: what is queued, oldest first: read it (the vehicle looks before every drain), add to it with
+        #: :meth:`send` and :meth:`statustext`, take it with :meth:`drain_into`
+        self.pending: list[Outgoing] = []
 
     def send(self, msg: mavlink.MAVLink_message, link: int | None = ALL_LINKS) -> None:
         """Queue ``msg`` for ``link`` (default: every link)."""
-        self._pending.append((link, msg))
+        self.pending.append((link, msg))
 
     def statustext(self, severity: int, text: str, link: int | None = ALL_LINKS) -> None:
         """Queue ``text`` as STATUSTEXT (chunked when long) for ``link`` (default: every link)."""
-        self._pending.extend((link, m) for m in self.statustext_builder.messages(severity, text))
+        self.pending.extend((link, m) for m in self.statustext_builder.messages(severity, text))
 
     def __bool__(self) -> bool:
-        return bool(self._pending)
+        return bool(self.pending)
 
     def drain_into(self, out: list[Outgoing]) -> None:
         """Move every queued message to the end of ``out``."""
-        if self._pending:
-            out.extend(self._pending)
-            self._pending.clear()
+        if self.pending:
+            out.extend(self.pending)
+            self.pending.clear()

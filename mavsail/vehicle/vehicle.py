@@ -150,12 +150,14 @@ class Vehicle:
         now_s = core.last_now_s
         out: list[Outgoing] = []
         outbox = self._outbox
-        outbox.drain_into(out)
+        if outbox.pending:
+            outbox.drain_into(out)
         for poll in self._polls:
             due = poll(now_s)
             if due:
                 out.extend(due)
-        outbox.drain_into(out)
+        if outbox.pending:
+            outbox.drain_into(out)
         due = self._telemetry.poll(now_s)
         if not out:
             return due
@@ -164,7 +166,7 @@ class Vehicle:
 
     def next_deadline(self) -> float:
         """Earliest simulated time at which :meth:`poll` has something to send or do."""
-        if self._outbox:
+        if self._outbox.pending:
             return self._core.last_now_s
         deadline = self._telemetry.next_deadline()
         for part_deadline in self._deadlines:

@@ -83,6 +83,7 @@ class MissionManager:
             t: ItemTransfer(t, self.store, self._commit, self.statustext, self.faults, link_time_scale)
             for t in MISSION_TYPES
         }
+        self._uploading: tuple[ItemTransfer, ...] = ()
         self._list_unanswered = self.faults.first("mission.list_unanswered")
         self._download_faults = [
             *self.faults.get("mission.item_unanswered"), *self.faults.get("mission.wrong_seq")
@@ -187,23 +188,36 @@ class MissionManager:
         handler = _HANDLERS.get(msg.get_type())
         if handler is None or not self._for_me(msg):
             return []
-        return handler(self, msg, now_s, link)
+        try:
+            return handler(self, msg, now_s, link)
+        finally:
+            self._uploading = self._receivers()
 
     def poll(self, now_s: float) -> list[Outgoing]:
         """Run the upload timers: re-request after REQUEST_RETRY_S, cancel after UPLOAD_TIMEOUT_S."""
+        if not self._uploading:  # the vehicle polls at every deadline; an upload is rare
+            return []
         out: list[Outgoing] = []
-        for transfer in self._transfers.values():
-            out.extend(transfer.poll(now_s))
+        try:
+            for transfer in self._uploading:
+                out.extend(transfer.poll(now_s))
+        finally:
+            self._uploading = self._receivers()
         return out
 
     def next_deadline(self) -> float:
         """The next time :meth:`poll` has something to do; ``math.inf`` when no upload is in progress."""
         deadline = math.inf
-        for transfer in self._transfers.values():  # asked at every poll: a loop, no list
+        for transfer in self._uploading:  # asked at every poll: a loop, no list
             d = transfer.next_deadline()
             if d < deadline:
                 deadline = d
         return deadline
+
+    def _receivers(self) -> tuple[ItemTransfer, ...]:
+        """The transfers receiving an upload (one at most: :meth:`_start`); they change only in
+        :meth:`handle` and :meth:`poll`, which keep ``_uploading`` up to date with this."""
+        return tuple(t for t in self._transfers.values() if t.receiving)
 
     @property
     def upload_in_progress(self) -> bool:

@@ -164,11 +164,12 @@ def _steer_leg(task: Task, pose: Pose, params: NavParams) -> Steer | Step:
     passed = track.length_m > _LEG_MIN_M and track.along_m >= track.length_m
     if dist <= task.accept_m or passed:
         return Step.ARRIVED
+    bearing = bearing_cw_deg(task.target_n - n, task.target_e - e)
     if track.length_m > _LEG_MIN_M:
         heading = guidance.los_heading_cw_deg(track.bearing_cw_deg, track.cross_m, _lookahead(pose, params))
     else:
-        heading = bearing_cw_deg(task.target_n - n, task.target_e - e)
-    return heading, bearing_cw_deg(task.target_n - n, task.target_e - e), dist, track.cross_m
+        heading = bearing  # a leg too short to have a direction: straight at its end
+    return heading, bearing, dist, track.cross_m
 
 
 def _steer_circle(task: Task, now_s: float, pose: Pose, params: NavParams) -> Steer | Step:
