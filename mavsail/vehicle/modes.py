@@ -327,6 +327,8 @@ class GuidedMode(Mode):
     _reached = False
 
     def poll(self, now_s: float) -> list[tuple[int, str]]:
+        if now_s < self._streamed_until_s and not self._reached:  # the usual case, at every deadline
+            return []
         texts: list[tuple[int, str]] = []
         if now_s >= self._streamed_until_s:
             self._clear_targets()

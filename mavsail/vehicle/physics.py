@@ -133,7 +133,7 @@ class PaperPhysics:
         # called once per chunk (about 55 times a simulated second): angles.y1_wfn_to_heading_cw_deg and
         # math.radians are written out here, with the same arithmetic
         stepper = self.stepper
-        y1_start = stepper.y1_wfn_deg
+        y1_start = self.y1_wfn_deg  # the stepper's, copied at the end of the last run
         if setpoint_wfn_deg is None:
             stepper.run_rudder(rudder_left_deg, n)
         else:

@@ -104,7 +104,7 @@ class Sailor:
             sheet = min(hi, max(lo, sheet))
         self.physics.sheet_deg = sheet
         out_fraction = 0.0 if hi == lo else (sheet - lo) / (hi - lo)
-        core.servo_pwm[MAINSAIL_CHANNEL] = int(round(1000 + 1000 * out_fraction))
+        core.servo_pwm[MAINSAIL_CHANNEL] = round(1000 + 1000 * out_fraction)
 
     # --- the helm -----------------------------------------------------------------------------------------
     def _course(self, desired_cw_deg: float) -> Course:

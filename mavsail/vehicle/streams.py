@@ -153,8 +153,9 @@ class StreamTable:
             next_s = stream.next_s
             if next_s <= now_s:
                 out.append(stream.msg_id)
-                stream.reschedule(now_s)
-                next_s = stream.next_s
+                # Stream.reschedule, written out
+                nxt = next_s + stream.interval_s
+                next_s = stream.next_s = nxt if nxt > now_s else now_s + stream.interval_s
             if next_s < earliest_s:
                 earliest_s = next_s
         self._earliest_s = earliest_s

@@ -278,14 +278,14 @@ class Telemetry(Part):
         vn, ve = physics.ground_velocity_ne_m_s()  # over the ground: with leeway and current
         return m.MAVLink_global_position_int_message(
             int((now_s - self._boot_s) * 1000.0) & 0xFFFFFFFF,
-            int(round(lat * 1e7)),
-            int(round(lon * 1e7)),
-            int(round(core.home_alt_m * 1000.0)),
+            round(lat * 1e7),
+            round(lon * 1e7),
+            round(core.home_alt_m * 1000.0),
             0,
-            int(round(vn * 100.0)),
-            int(round(ve * 100.0)),
+            round(vn * 100.0),
+            round(ve * 100.0),
             0,
-            int(round(physics.heading_cw_deg * 100.0)) % 36000,
+            round(physics.heading_cw_deg * 100.0) % 36000,
         )
 
     def _local_position_ned(self, now_s: float) -> Any:
@@ -306,7 +306,7 @@ class Telemetry(Part):
         core = self.core
         physics = core.physics
         return m.MAVLink_vfr_hud_message(
-            physics.speed_m_s, physics.ground_speed_m_s(), int(round(physics.heading_cw_deg)) % 360, 0,
+            physics.speed_m_s, physics.ground_speed_m_s(), round(physics.heading_cw_deg) % 360, 0,
             core.home_alt_m, 0.0
         )
 
@@ -317,13 +317,13 @@ class Telemetry(Part):
         return m.MAVLink_gps_raw_int_message(
             int((now_s - self._boot_s) * 1e6),
             m.GPS_FIX_TYPE_3D_FIX,
-            int(round(lat * 1e7)),
-            int(round(lon * 1e7)),
-            int(round(core.home_alt_m * 1000.0)),
+            round(lat * 1e7),
+            round(lon * 1e7),
+            round(core.home_alt_m * 1000.0),
             80,
             120,
-            int(round(physics.ground_speed_m_s() * 100.0)),
-            int(round(physics.course_cw_deg() * 100.0)) % 36000,  # course over the ground
+            round(physics.ground_speed_m_s() * 100.0),
+            round(physics.course_cw_deg() * 100.0) % 36000,  # course over the ground
             14,
         )
 
@@ -377,7 +377,7 @@ class Telemetry(Part):
     def _rudder_pwm(self) -> int:
         core = self.core
         pwm = _PWM_CENTRE - 500.0 * core.physics.rudder_left_deg / core.param("RUDDER_LIMIT")
-        return int(round(min(2000.0, max(1000.0, pwm))))
+        return round(min(2000.0, max(1000.0, pwm)))
 
     def _servo_output_raw(self, now_s: float) -> Any:
         spare = self.core.servo_pwm
@@ -407,9 +407,9 @@ class Telemetry(Part):
         return m.MAVLink_nav_controller_output_message(
             0.0,
             0.0,
-            int(round(bearing)) % 360,
-            int(round(nav.target_bearing_cw_deg)) % 360,
-            min(65535, int(round(nav.wp_dist_m))),
+            round(bearing) % 360,
+            round(nav.target_bearing_cw_deg) % 360,
+            min(65535, round(nav.wp_dist_m)),
             0.0,
             0.0,
             float(nav.xtrack_error_m),
@@ -420,9 +420,9 @@ class Telemetry(Part):
         core = self.core
         n, e = core.plane.to_ne(core.home_lat_deg, core.home_lon_deg)
         return m.MAVLink_home_position_message(
-            int(round(core.home_lat_deg * 1e7)),
-            int(round(core.home_lon_deg * 1e7)),
-            int(round(core.home_alt_m * 1000.0)),
+            round(core.home_lat_deg * 1e7),
+            round(core.home_lon_deg * 1e7),
+            round(core.home_alt_m * 1000.0),
             n,
             e,
             0.0,
