@@ -51,8 +51,9 @@ FUNCTION_CHANNELS = (1, 3)
 #: a sailing boat's mainsail output (ArduPilot's SERVO4_FUNCTION 89), also not DO_SET_SERVO's
 SAIL_CHANNEL = 4
 __all__ = ["SPEED_COAST_TAU_S", "SPEED_RISE_TAU_S", "BoatCore", "Part", "Steer"]
-#: what a guidance tick steers by: (heading set point, paper frame, or None; the rudder held without one)
-Steer = tuple[float | None, float]
+#: what a guidance tick steers by: (heading set point, paper frame, or None; the rudder held without one;
+#: whether the ticks after it would return the same and do nothing else until the boat is told something)
+Steer = tuple[float | None, float, bool]
 #: the yaw model the physics runs follows the real speed once it has moved this fraction of the commanded
 #: speed (rudder force grows with V^2 and damping with V: a 1% step changes them by at most 2%)
 _MODEL_SPEED_STEP = 0.01
@@ -133,9 +134,8 @@ class BoatCore:
         self.state = modes_mod.BoatState(self.plane)
         self.state.wp_radius_m = self.param("WP_RADIUS")
         self.state.loiter_radius_m = self.param("LOIT_RADIUS")
-        #: what the physics steers by until the next guidance tick: (heading set point, None for the rudder;
-        #: the rudder held when there is no set point), as the last tick returned it
-        self._steer: tuple[float | None, float] = (None, 0.0)
+        #: what the physics steers by until the next guidance tick (a Steer), as the last tick returned it
+        self._steer: Steer = (None, 0.0, False)
         self.manual_rudder_left_deg = 0.0
         self.manual_pwm = 1500
         self.manual_until_s = -math.inf
@@ -463,10 +463,12 @@ class BoatCore:
         """Step physics in fixed steps up to ``now_s`` (time never runs backwards).
 
         ``guidance_tick(t_s)`` runs every guidance period, ``state`` refreshed to ``t_s`` first, and returns
-        what to steer by until the next tick: ``(setpoint_wfn_deg, rudder_left_deg)``, the paper's rudder law
-        to a heading set point, or with a set point of None the rudder held at ``rudder_left_deg``. Between
-        two ticks the physics runs the chunk of steps in one call, with the motor's speed (the paper's boat)
-        as the arming state gives it at the chunk's start.
+        what to steer by until the next tick (a :data:`Steer`): ``(setpoint_wfn_deg, rudder_left_deg,
+        steady)``, the paper's rudder law to a heading set point, or with a set point of None the rudder held
+        at ``rudder_left_deg``. ``steady`` says the next ticks would return the same and do nothing else
+        until the boat is told something: nothing is told it inside this call, so they are skipped in it
+        (the first tick of every call runs). Between two ticks the physics runs the chunk of steps in one
+        call, with the motor's speed (the paper's boat) as the arming state gives it at the chunk's start.
         """
         if not now_s > self.last_now_s:  # also refuses NaN
             return
@@ -481,14 +483,16 @@ class BoatCore:
         run = physics.run
         paper = not physics.sailing
         next_tick = self._next_guidance_step
-        setpoint_wfn_deg, rudder_left_deg = self._steer
+        setpoint_wfn_deg, rudder_left_deg, _ = self._steer
+        steady = False
         while steps < target:
             if steps >= next_tick:
-                self.steps = steps
-                t_s = boot_s + steps * dt
-                if self._state_steps != steps:  # not yet copied at the end of the last advance
-                    self.refresh_state(t_s)
-                self._steer = setpoint_wfn_deg, rudder_left_deg = guidance_tick(t_s)
+                if not steady:
+                    self.steps = steps
+                    t_s = boot_s + steps * dt
+                    if self._state_steps != steps:  # not yet copied at the end of the last advance
+                        self.refresh_state(t_s)
+                    self._steer = setpoint_wfn_deg, rudder_left_deg, steady = guidance_tick(t_s)
                 next_tick = self._next_guidance_step = steps + self._guidance_every
                 if paper and physics.speed_m_s != physics.model_speed_m_s:  # type: ignore[attr-defined]
                     self._follow_speed()  # the speed changed since the model was set

@@ -99,6 +99,11 @@ class Mode:
 
     Class attributes give the HEARTBEAT ``base_mode`` bits (``autopilot`` = GUIDED_ENABLED, ``manual_input``,
     ``stabilized``) and whether arming is allowed in the mode.
+
+    ``steady`` is True while :meth:`setpoint_wfn_deg` would return the same set point at every later call,
+    doing nothing else a later call reads, until the mode is told something (entered, armed, given a
+    target, polled): the guidance ticks of one :meth:`BoatCore.advance` after its first may then be
+    skipped. False unless a mode says so.
     """
 
     number: ClassVar[int] = -1
@@ -107,6 +112,7 @@ class Mode:
     manual_input: ClassVar[bool] = False
     stabilized: ClassVar[bool] = False
     armable: ClassVar[bool] = True
+    steady: bool = False
 
     def __init__(self, state: BoatState) -> None:
         self.state = state
@@ -155,6 +161,7 @@ class HoldMode(Mode):
 
     number = ROVER_MODE_NUMBERS["HOLD"]
     name = "HOLD"
+    steady = True  # the heading it entered with, until entered again
 
 
 class GuidedMode(Mode):
@@ -325,6 +332,14 @@ class GuidedMode(Mode):
         return self._sp_wfn_deg
 
     _reached = False
+
+    @property  # type: ignore[override]
+    def steady(self) -> bool:
+        """No position or rate target, and a heading target (if any) reached: the set point stays; the time
+        of this update is read only by a slew or rate started afresh (each resets it)."""
+        return self._position_ne_m is None and self._rate_wfn_deg_s is None and (
+            self._target_wfn_deg is None or self._sp_wfn_deg == self._target_wfn_deg
+        )
 
     def poll(self, now_s: float) -> list[tuple[int, str]]:
         if now_s < self._streamed_until_s and not self._reached:  # the usual case, at every deadline

@@ -26,8 +26,9 @@ log = logging.getLogger("mavsail.vehicle")
 #: or a list upload; the modes refresh their set point from its last output at the full 50 Hz
 NAVIGATOR_EVERY_TICKS = 5
 _GUIDED = ROVER_MODE_NUMBERS["GUIDED"]
-#: no control law, the rudder at trim (disarmed)
-_RUDDER_AT_TRIM: Steer = (None, 0.0)
+#: no control law, the rudder at trim (disarmed), at every tick until the boat is armed (a paper boat)
+_RUDDER_AT_TRIM: Steer = (None, 0.0, True)
+_RUDDER_AT_TRIM_TRIMMING: Steer = (None, 0.0, False)  # a sailing boat trims its sail at every tick
 _NAV_PARAM_NAMES = frozenset({"WP_RADIUS", "LOIT_RADIUS", "MIS_DONE_BEHAVE", "FENCE_ENABLE", "FENCE_ACTION"})
 
 
@@ -62,7 +63,8 @@ class Pilot:
 
     def tick(self, t_s: float) -> Steer:
         """Once per guidance period (``core.state`` refreshed to ``t_s``): run the navigator if due, then ask
-        the mode for a set point or rudder; return what to steer by (:meth:`BoatCore.advance`)."""
+        the mode for a set point or rudder; return what to steer by and whether the ticks after it would
+        return the same and do nothing else until the boat is told something (:meth:`BoatCore.advance`)."""
         core = self.core
         sailor = self.sailor
         if sailor is not None:
@@ -71,19 +73,23 @@ class Pilot:
         # ArduPilot's sailboat SITL does
         if not core.armed and (sailor is None or core.mode.number != _GUIDED):
             core.nav_ticks_left = 0  # armed again: the navigator runs on the first tick
-            return _RUDDER_AT_TRIM
+            return _RUDDER_AT_TRIM if sailor is None else _RUDDER_AT_TRIM_TRIMMING
         nav = core.navigator
         changed = nav.sync(core.mission)
-        if nav.has_work:
+        navigating = nav.has_work
+        if navigating:
             self._navigate(t_s, changed)
         else:  # nothing to steer, check or report: no update (HOLD, MANUAL, GUIDED by heading)
             core.nav_ticks_left = 0
-        sp = core.mode.setpoint_wfn_deg(t_s)
+        mode = core.mode
+        sp = mode.setpoint_wfn_deg(t_s)
         if sp is None:
-            return None, core.manual_rudder_at(t_s)
+            return None, core.manual_rudder_at(t_s), False  # the override lapses in time
         if sailor is not None:
-            return sailor.steer(t_s, sp), 0.0
-        return sp, 0.0
+            return sailor.steer(t_s, sp), 0.0, False
+        # the navigator idle and the mode steady: the next ticks sync nothing new (the lists change only
+        # when the boat is told something) and give this set point again
+        return sp, 0.0, not navigating and mode.steady
 
     def _navigate(self, t_s: float, changed: bool) -> None:
         """One navigator update (missions, RTL, LOITER, GUIDED to a place, the fence) and its events.
