@@ -459,6 +459,11 @@ class BoatCore:
         st.speed_m_s = physics.speed_m_s
         self._state_steps = self.steps
 
+    @staticmethod
+    def _settled(physics: Any) -> bool:
+        """The paper boat at its drive speed, with the model of that speed: nothing moves either."""
+        return physics.speed_m_s == physics.drive_m_s == physics.model_speed_m_s
+
     def advance(self, now_s: float, guidance_tick: Callable[[float], Steer]) -> None:
         """Step physics in fixed steps up to ``now_s`` (time never runs backwards).
 
@@ -482,9 +487,12 @@ class BoatCore:
         physics = self.physics
         run = physics.run
         paper = not physics.sailing
+        every = self._guidance_every
         next_tick = self._next_guidance_step
         setpoint_wfn_deg, rudder_left_deg, _ = self._steer
         steady = False
+        # the motor's speed as the arming state gives it (drive_speed_m_s(), inline): only a tick changes it
+        physics.drive_m_s = self.target_speed_m_s if self.armed else 0.0
         while steps < target:
             if steps >= next_tick:
                 if not steady:
@@ -493,12 +501,19 @@ class BoatCore:
                     if self._state_steps != steps:  # not yet copied at the end of the last advance
                         self.refresh_state(t_s)
                     self._steer = setpoint_wfn_deg, rudder_left_deg, steady = guidance_tick(t_s)
-                next_tick = self._next_guidance_step = steps + self._guidance_every
+                    physics.drive_m_s = self.target_speed_m_s if self.armed else 0.0
+                next_tick = steps + every
                 if paper and physics.speed_m_s != physics.model_speed_m_s:  # type: ignore[attr-defined]
                     self._follow_speed()  # the speed changed since the model was set
+                if steady and paper and target - steps >= 2 * every and self._settled(physics):
+                    # the ticks of the whole chunks ahead would be skipped and the speed stays: one call
+                    count = (target - steps) // every
+                    physics.run_chunks(count, every, setpoint_wfn_deg, rudder_left_deg)  # type: ignore
+                    steps = next_tick = steps + count * every
+                    continue
             n = (target if target < next_tick else next_tick) - steps
-            physics.drive_m_s = self.target_speed_m_s if self.armed else 0.0  # drive_speed_m_s(), inline
             run(n, setpoint_wfn_deg, rudder_left_deg)
             steps += n
         self.steps = steps
+        self._next_guidance_step = next_tick
         self.refresh_state(boot_s + steps * dt)

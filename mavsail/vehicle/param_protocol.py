@@ -108,9 +108,9 @@ class ParamProtocol(Part):
         return self.poll(now_s)
 
     def poll(self, now_s: float) -> list[Outgoing]:
-        out: list[Outgoing] = []
         if not self._queues:  # the vehicle polls this at every deadline; a list is sent seldom
-            return out
+            return []
+        out: list[Outgoing] = []
         count = len(self.core.params_table)
         for link, (index, due_s) in list(self._queues.items()):
             if due_s > now_s:

@@ -130,30 +130,41 @@ class PaperPhysics:
         return 0.0
 
     def run(self, n: int, setpoint_wfn_deg: float | None, rudder_left_deg: float) -> None:
-        # called once per chunk (about 55 times a simulated second): angles.y1_wfn_to_heading_cw_deg and
-        # math.radians are written out here, with the same arithmetic
+        self.run_chunks(1, n, setpoint_wfn_deg, rudder_left_deg)
+
+    def run_chunks(self, count: int, n: int, setpoint_wfn_deg: float | None, rudder_left_deg: float) -> None:
+        """``count`` chunks of ``n`` steps, the position moved once per chunk: ``count`` calls of :meth:`run`
+        in one (the core runs a stretch of chunks whose guidance ticks it skips this way)."""
+        # about 55 chunks a simulated second: angles.y1_wfn_to_heading_cw_deg and math.radians are written
+        # out here, with the same arithmetic
         stepper = self.stepper
-        y1_start = self.y1_wfn_deg  # the stepper's, copied at the end of the last run
         if setpoint_wfn_deg is None:
-            stepper.run_rudder(rudder_left_deg, n)
+            step, command = stepper.run_rudder, rudder_left_deg
         else:
-            stepper.run(setpoint_wfn_deg, n)
-        self.y1_wfn_deg = y1_end = stepper.y1_wfn_deg
+            step, command = stepper.run, setpoint_wfn_deg
+        y1_end = self.y1_wfn_deg  # the stepper's, copied at the end of the last run
+        north, east = self.north_m, self.east_m
+        duration_s = self.dt_s * n
+        for _ in range(count):
+            y1_start = y1_end
+            step(command, n)
+            y1_end = stepper.y1_wfn_deg
+            # y1 is continuous, so the mean of the two ends is the mean heading of the chunk
+            mean = fmod(-0.5 * (y1_start + y1_end), 360.0)
+            if mean < 0.0:
+                mean += 360.0
+            h = (0.0 if mean >= 360.0 else mean) * _RAD_PER_DEG
+            v0 = self.speed_m_s
+            run_m = v0 * duration_s if v0 == self.drive_m_s else self._run_m(duration_s)  # at speed: no lag
+            north += run_m * cos(h)
+            east += run_m * sin(h)
+        self.north_m, self.east_m = north, east
+        self.y1_wfn_deg = y1_end
         self.rate_wfn_deg_s = stepper.rate_wfn_deg_s
         heading = fmod(-y1_end, 360.0)
         if heading < 0.0:
             heading += 360.0
         self.heading_cw_deg = 0.0 if heading >= 360.0 else heading
-        # y1 is continuous, so the mean of the two ends is the mean heading of the chunk
-        mean = fmod(-0.5 * (y1_start + y1_end), 360.0)
-        if mean < 0.0:
-            mean += 360.0
-        h = (0.0 if mean >= 360.0 else mean) * _RAD_PER_DEG
-        duration_s = self.dt_s * n
-        v0 = self.speed_m_s
-        run_m = v0 * duration_s if v0 == self.drive_m_s else self._run_m(duration_s)  # at speed: no lag
-        self.north_m += run_m * cos(h)
-        self.east_m += run_m * sin(h)
 
     def _run_m(self, duration_s: float) -> float:
         """Distance run in ``duration_s`` as the speed moves towards the drive (exact for a first-order

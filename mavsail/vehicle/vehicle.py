@@ -88,6 +88,7 @@ class Vehicle:
         core = self._core = BoatCore(config, now_s, self._outbox)
         self._modes = Modes(core)
         self._pilot = Pilot(core, self._modes)
+        self._tick = self._pilot.tick  # bound once: the core is advanced at every poll
         self._failsafe = GcsFailsafe(core, self._modes)
         self._arming = Arming(core, self._failsafe)
         self._services = Services(core)
@@ -146,7 +147,7 @@ class Vehicle:
     def poll(self, now_s: float) -> list[Outgoing]:
         """Advance physics to ``now_s``, run the timers and return the telemetry due by then."""
         core = self._core
-        core.advance(now_s, self._pilot.tick)
+        core.advance(now_s, self._tick)
         now_s = core.last_now_s
         out: list[Outgoing] = []
         outbox = self._outbox
@@ -320,7 +321,7 @@ class Vehicle:
 
     # --- internals ----------------------------------------------------------------------------------------
     def _advance(self, now_s: float) -> None:
-        self._core.advance(now_s, self._pilot.tick)
+        self._core.advance(now_s, self._tick)
 
     def _is_for_me(self, msg: Any) -> bool:
         sysid = self._core.sysid
