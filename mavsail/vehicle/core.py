@@ -134,8 +134,10 @@ class BoatCore:
         self.state = modes_mod.BoatState(self.plane)
         self.state.wp_radius_m = self.param("WP_RADIUS")
         self.state.loiter_radius_m = self.param("LOIT_RADIUS")
-        #: what the physics steers by until the next guidance tick (a Steer), as the last tick returned it
+        #: what the physics steers by until the next guidance tick (a Steer), as the last tick returned it;
+        #: its ``steady`` holds until the boat is told something (:meth:`told`) or its lists change
         self._steer: Steer = (None, 0.0, False)
+        self._steady_serial = -1
         self.manual_rudder_left_deg = 0.0
         self.manual_pwm = 1500
         self.manual_until_s = -math.inf
@@ -459,6 +461,11 @@ class BoatCore:
         st.speed_m_s = physics.speed_m_s
         self._state_steps = self.steps
 
+    def told(self) -> None:
+        """The boat was told something (a message, a parameter, a part's timer acted): the next guidance
+        tick runs, whatever the last one said about the ticks after it."""
+        self._steer = (*self._steer[:2], False)
+
     @staticmethod
     def _settled(physics: Any) -> bool:
         """The paper boat at its drive speed, with the model of that speed: nothing moves either."""
@@ -471,9 +478,10 @@ class BoatCore:
         what to steer by until the next tick (a :data:`Steer`): ``(setpoint_wfn_deg, rudder_left_deg,
         steady)``, the paper's rudder law to a heading set point, or with a set point of None the rudder held
         at ``rudder_left_deg``. ``steady`` says the next ticks would return the same and do nothing else
-        until the boat is told something: nothing is told it inside this call, so they are skipped in it
-        (the first tick of every call runs). Between two ticks the physics runs the chunk of steps in one
-        call, with the motor's speed (the paper's boat) as the arming state gives it at the chunk's start.
+        until the boat is told something (:meth:`told`: the vehicle calls it for every message, parameter
+        set and part's timer that acts) or its lists change: they are skipped until then. Between two ticks
+        the physics runs the chunk of steps in one call, with the motor's speed (the paper's boat) as the
+        arming state gives it at the chunk's start.
         """
         if not now_s > self.last_now_s:  # also refuses NaN
             return
@@ -489,8 +497,9 @@ class BoatCore:
         paper = not physics.sailing
         every = self._guidance_every
         next_tick = self._next_guidance_step
-        setpoint_wfn_deg, rudder_left_deg, _ = self._steer
-        steady = False
+        setpoint_wfn_deg, rudder_left_deg, steady = self._steer
+        if steady and self._steady_serial != self.mission.serial:  # a list changed under the navigator
+            steady = False
         # the motor's speed as the arming state gives it (drive_speed_m_s(), inline): only a tick changes it
         physics.drive_m_s = self.target_speed_m_s if self.armed else 0.0
         while steps < target:
@@ -502,6 +511,8 @@ class BoatCore:
                         self.refresh_state(t_s)
                     self._steer = setpoint_wfn_deg, rudder_left_deg, steady = guidance_tick(t_s)
                     physics.drive_m_s = self.target_speed_m_s if self.armed else 0.0
+                    if steady:
+                        self._steady_serial = self.mission.serial
                 next_tick = steps + every
                 if paper and physics.speed_m_s != physics.model_speed_m_s:  # type: ignore[attr-defined]
                     self._follow_speed()  # the speed changed since the model was set

@@ -127,6 +127,7 @@ class Vehicle:
         out: list[Outgoing] = []
         try:
             self._advance(now_s)
+            self._core.told()  # whatever the message does, the next guidance tick runs
             now_s = self._core.last_now_s
             self._outbox.drain_into(out)
             self._counters["received"] += 1
@@ -159,6 +160,8 @@ class Vehicle:
                 out.extend(due)
         if outbox.pending:
             outbox.drain_into(out)
+        if out:  # a part's timer acted (a target lapsed, a failsafe, a list's retry ...)
+            core.told()
         due = self._telemetry.poll(now_s)
         if not out:
             return due
@@ -225,6 +228,7 @@ class Vehicle:
 
     def set_param(self, name: str, value: float) -> str | None:
         """Set a parameter as PARAM_SET does; return None when accepted or the reason it was refused."""
+        self._core.told()
         return self._core.set_param(name, value)
 
     def mission_state(self) -> dict[str, Any]:
