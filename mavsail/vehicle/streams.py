@@ -94,7 +94,7 @@ class StreamTable:
         }
         # ordered so HEARTBEAT goes first when several are due together
         self._ordered = list(self.streams.values())
-        self._earliest_s = self._min_next_s()
+        self._regroup()
         #: each stream's default interval (what a reset goes back to), the added streams' included
         self._defaults = dict(DEFAULT_INTERVALS_S)
 
@@ -105,7 +105,7 @@ class StreamTable:
             msg_id: Stream(st.msg_id, st.interval_s, st.next_s) for msg_id, st in self.streams.items()
         }
         twin._ordered = [twin.streams[st.msg_id] for st in self._ordered]
-        twin._earliest_s = self._earliest_s
+        twin._regroup()
         twin._defaults = dict(self._defaults)
         return twin
 
@@ -115,7 +115,7 @@ class StreamTable:
         self.streams[msg_id] = stream
         self._defaults[msg_id] = interval_s
         self._ordered.append(stream)
-        self._earliest_s = self._min_next_s()
+        self._regroup()
 
     def is_streamable(self, msg_id: int) -> bool:
         """True for the message ids this vehicle can stream."""
@@ -132,7 +132,7 @@ class StreamTable:
             stream.next_s = math.inf
         elif was_off or stream.next_s > now_s + interval_s:
             stream.next_s = now_s
-        self._earliest_s = self._min_next_s()
+        self._regroup()
         return interval_s
 
     def reset(self, msg_id: int, now_s: float) -> float:
@@ -147,19 +147,38 @@ class StreamTable:
         """Message ids due by ``now_s``, each rescheduled one interval on."""
         if now_s < self._earliest_s:
             return []
-        out: list[int] = []
+        due_lanes: list[tuple[Stream, ...]] = []
         earliest_s = math.inf  # the new earliest next_s, found in the same pass (plain loops: called often)
-        for stream in self._ordered:
-            next_s = stream.next_s
+        for lane in self._lanes:
+            head = lane[0]
+            next_s = head.next_s
             if next_s <= now_s:
-                out.append(stream.msg_id)
-                # Stream.reschedule, written out
-                nxt = next_s + stream.interval_s
-                next_s = stream.next_s = nxt if nxt > now_s else now_s + stream.interval_s
+                # Stream.reschedule, written out once for the lane (its streams have the same times)
+                nxt = next_s + head.interval_s
+                next_s = nxt if nxt > now_s else now_s + head.interval_s
+                for stream in lane:
+                    stream.next_s = next_s
+                due_lanes.append(lane)
             if next_s < earliest_s:
                 earliest_s = next_s
         self._earliest_s = earliest_s
+        if len(due_lanes) == 1:
+            return [stream.msg_id for stream in due_lanes[0]]
+        out = [stream.msg_id for lane in due_lanes for stream in lane]
+        out.sort(key=self._order.__getitem__)  # the table's order across lanes
         return out
+
+    def _regroup(self) -> None:
+        """Group the streams that are on into lanes of one interval and one due time, in table order: a
+        lane stays one, as due() moves all its streams at once (five lanes by default, not sixteen
+        streams, to look at on every poll); and find the earliest due time."""
+        lanes: dict[tuple[float, float], list[Stream]] = {}
+        for stream in self._ordered:
+            if stream.next_s != math.inf:
+                lanes.setdefault((stream.interval_s, stream.next_s), []).append(stream)
+        self._lanes = [tuple(lane) for lane in lanes.values()]
+        self._order = {stream.msg_id: i for i, stream in enumerate(self._ordered)}
+        self._earliest_s = self._min_next_s()
 
     def next_deadline(self) -> float:
         """Earliest time any stream is due."""
