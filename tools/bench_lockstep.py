@@ -1,14 +1,20 @@
 """Benchmark: one hour of simulated sailing in lockstep with the default telemetry streams, timed.
 
 What a user's CI pays for a one-hour mission test: :class:`mavsail.testing.Lockstep` (the vehicle, a ground
-station on link 0, every message packed by pymavlink and decoded from its bytes, CRC checked, as over a
+station on link 0, every message packed into MAVLink 2 bytes and decoded from them, CRC checked, as over a
 socket), the boat armed in GUIDED holding a heading, simulated time advanced by the script alone. Every
-message is decoded as it arrives (nothing is decoded lazily). Prints the wall and CPU time and their ratios
-to the 5 s target (below 1 meets it), and the time per message of pymavlink's pack, of its byte parser and
-of the lockstep's whole-packet decoder, measured in the same run: on a shared, loaded machine the CPU figure
-and those floors tell a slow machine from a slow run::
+message is packed by :class:`~mavsail.vehicle.packet.PacketEncoder` (the bytes and message state
+pymavlink's ``msg.pack`` gives, tested byte for byte against it over every message type of the dialect) and
+decoded as it arrives by :class:`~mavsail.vehicle.packet.PacketDecoder` (the message object pymavlink's
+parser gives, tested attribute for attribute); nothing is decoded lazily. Prints the wall and CPU time and
+their ratios to the 5 s target (below 1 meets it), and the time per message of the lockstep's packer and
+decoder next to pymavlink's pack and byte parser, measured in the same run: on a shared, loaded machine
+the CPU figure and those floors tell a slow machine from a slow run::
 
-    python tools/bench_lockstep.py [--sim-s 3600] [--tlog FILE] [--repeats 1]
+    python tools/bench_lockstep.py [--sim-s 3600] [--tlog FILE] [--repeats 1] [--boat albin-vega]
+
+``--boat NAME`` runs the sailing preset instead of the paper's boat (its physics steps at 20 ms, not 5 ms,
+and it streams WIND too).
 
 Profile it with ``python -m cProfile -s cumtime tools/bench_lockstep.py``.
 """
@@ -23,20 +29,20 @@ from pathlib import Path
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mavsail.testing import Lockstep
-from mavsail.vehicle.packet import PacketDecoder
+from mavsail.vehicle.packet import PacketDecoder, PacketEncoder
 
 TARGET_WALL_S = 5.0
 ROVER_GUIDED = 15
 
 
-def run_once(sim_s: float, tlog: Path | None) -> tuple[float, float, int]:
+def run_once(sim_s: float, tlog: Path | None, boat: str | None = None) -> tuple[float, float, int]:
     """Wall and CPU seconds for ``sim_s`` of sailing, and the number of messages the ground station received
     (CPU time tells a run slowed by other jobs on a shared machine from a slow run)."""
     if tlog is not None and tlog.exists():
         tlog.unlink()
     start = time.perf_counter()
     start_cpu = time.process_time()
-    with Lockstep(seed=0, tlog=tlog) as lock:
+    with Lockstep(seed=0, tlog=tlog, boat=boat) as lock:
         lock.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, ROVER_GUIDED)
         lock.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
         lock.command(mavlink.MAV_CMD_CONDITION_YAW, 135, 0, 0, 0)
@@ -47,22 +53,26 @@ def run_once(sim_s: float, tlog: Path | None) -> tuple[float, float, int]:
     return time.perf_counter() - start, time.process_time() - start_cpu, count
 
 
-def per_message_us(n: int = 20000) -> tuple[float, float, float]:
-    """CPU microseconds, here and now, to pack one ATTITUDE with pymavlink, to parse it with pymavlink's byte
-    parser and to decode it with the lockstep's :class:`~mavsail.vehicle.packet.PacketDecoder`: the round
-    trip's floor per message (the hour carries about 141,000)."""
+def per_message_us(n: int = 20000) -> dict[str, float]:
+    """CPU microseconds, here and now, to pack one ATTITUDE with pymavlink and with the lockstep's
+    :class:`~mavsail.vehicle.packet.PacketEncoder`, and to decode its bytes with pymavlink's byte parser and
+    with the lockstep's :class:`~mavsail.vehicle.packet.PacketDecoder`: the round trip's floor per message
+    (the hour carries about 141,000)."""
     tx = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
     msg = mavlink.MAVLink_attitude_message(1000, 0.0, 0.0, 1.0, 0.0, 0.0, 0.1)
     data = msg.pack(tx)
     rx = mavlink.MAVLink(None)
+    encode = PacketEncoder(tx).encode
     decode = PacketDecoder(mavlink.MAVLink(None)).decode
-    out = []
-    for work in (lambda: msg.pack(tx), lambda: rx.parse_char(data), lambda: decode(data)):
+    work = {"pymavlink pack": lambda: msg.pack(tx), "lockstep pack": lambda: encode(msg),
+            "pymavlink parse": lambda: rx.parse_char(data), "lockstep decode": lambda: decode(data)}
+    out = {}
+    for name, step in work.items():
         start_cpu = time.process_time()
         for _ in range(n):
-            work()
-        out.append((time.process_time() - start_cpu) / n * 1e6)
-    return out[0], out[1], out[2]
+            step()
+        out[name] = (time.process_time() - start_cpu) / n * 1e6
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -70,10 +80,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sim-s", type=float, default=3600.0, help="simulated seconds (default 3600)")
     parser.add_argument("--tlog", type=Path, default=None, help="also write a tlog of both directions")
     parser.add_argument("--repeats", type=int, default=1, help="runs; the fastest is reported")
+    parser.add_argument("--boat", default=None, metavar="NAME",
+                        help="a sailing preset (as mavsail run --boat) instead of the paper's boat")
     args = parser.parse_args(argv)
-    best_s, cpu_s, count = min(run_once(args.sim_s, args.tlog) for _ in range(args.repeats))
+    best_s, cpu_s, count = min(run_once(args.sim_s, args.tlog, args.boat) for _ in range(args.repeats))
     per_hour = 3600.0 / args.sim_s
-    print(f"lockstep: {args.sim_s:g} s simulated in {best_s:.2f} s wall, {cpu_s:.2f} s CPU "
+    print(f"lockstep, {args.boat or 'the paper boat'}: {args.sim_s:g} s simulated in {best_s:.2f} s wall, "
+          f"{cpu_s:.2f} s CPU "
           f"({args.sim_s / best_s:.0f}x real time), "
           f"{count} messages received{' and logged' if args.tlog else ''}")
     for label, seconds in (("wall", best_s), ("CPU", cpu_s)):
@@ -81,9 +94,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"one hour would take {seconds * per_hour:.2f} s {label}: {ratio:.2f} x the "
               f"{TARGET_WALL_S:g} s "
               f"target ({'met' if ratio <= 1.0 else 'NOT met'})")
-    pack_us, parse_us, decode_us = per_message_us()
-    print(f"on this machine now, per message: pymavlink pack {pack_us:.1f} us, pymavlink parse "
-          f"{parse_us:.1f} us, lockstep decode {decode_us:.1f} us CPU")
+    floors = per_message_us()
+    print("on this machine now, CPU per message: "
+          + ", ".join(f"{name} {us:.1f} us" for name, us in floors.items()))
     return 0
 
 

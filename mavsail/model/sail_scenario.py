@@ -1,12 +1,12 @@
 """Sailing scenarios: a sailing preset, its wind and current, a route and parameters, parsed from TOML text.
 
-A scenario whose ``scenario.boat`` names a sailing preset (``sim/boats/NAME.toml``) rather than one of the
+A scenario whose ``scenario.boat`` names a sailing preset (``mavsail/boats/NAME.toml``) rather than one of the
 paper's boats is a sailing scenario::
 
     [scenario]
     name = "upwind"                   # file stem of the outputs
     title = "600 m dead upwind in 12 kn"
-    boat = "albin-vega"               # sim/boats/albin-vega.toml
+    boat = "albin-vega"               # mavsail/boats/albin-vega.toml
     heading_cw_deg = 55               # start heading (the boat starts at rest at home)
     seed = 1
     t_end_s = 900                     # sail until the route is done or this time
@@ -27,12 +27,13 @@ This module parses text it is given (the caller reads the files); errors name th
 
 from __future__ import annotations
 
-import math
+import functools
 import re
 import tomllib
 from dataclasses import dataclass, field
 from typing import Any
 
+from mavsail.model import scenario
 from mavsail.model.params import ParameterError
 from mavsail.model.wind import Current, Wind
 
@@ -48,8 +49,8 @@ _TOP = {"scenario", "wind", "current", "params"}
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,199}")
 
 
-class SailScenarioError(ValueError):
-    """A sailing scenario text is malformed; the message names the source and the field."""
+class SailScenarioError(scenario.ScenarioError):
+    """A sailing scenario text is malformed; the message (and ``field``) names the source and the field."""
 
 
 @dataclass(frozen=True)
@@ -75,21 +76,9 @@ class SailingScenario:
         return {**values, **self.params}
 
 
-def _err(source: str, where: str, what: str) -> SailScenarioError:
-    return SailScenarioError(f"{source}: {where}: {what}")
-
-
-def _number(source: str, where: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _err(source, where, f"must be a finite number, got {value!r}")
-    try:
-        number = float(value)
-    except OverflowError:  # TOML integers are unbounded in tomllib: 1e400 written out in digits
-        digits = len(str(abs(value)))
-        raise _err(source, where, f"must be finite, got an integer of {digits} digits") from None
-    if not math.isfinite(number):
-        raise _err(source, where, f"must be a finite number, got {value!r}")
-    return number
+# the paper's scenarios' checks and messages, raising this module's error
+_err = functools.partial(scenario._err, error=SailScenarioError)
+_number = functools.partial(scenario._number, kind=float, error=SailScenarioError)
 
 
 def _table(data: dict[str, Any], source: str, name: str, keys: set[str] | None) -> dict[str, Any]:

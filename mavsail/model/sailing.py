@@ -220,6 +220,45 @@ class SailingBoatModel:
         """Surge speed through the water now, m/s (``state.speed_through_water_m_s`` without the state)."""
         return self._u
 
+    # the fields of ``state`` a caller reads every tick, each without building the state (the same numbers)
+    @property
+    def heading_cw_deg(self) -> float:
+        """Compass heading now, degrees in [0, 360)."""
+        return y1_wfn_to_heading_cw_deg(self._y1)
+
+    @property
+    def rudder_left_deg(self) -> float:
+        """The rudder's angle now, degrees, positive left."""
+        return self._rud
+
+    @property
+    def awa_deg(self) -> float:
+        """Apparent wind angle at the last step, degrees, positive over starboard."""
+        return self._env[3]
+
+    @property
+    def roll_deg(self) -> float:
+        """Roll (heel) at the last step, degrees, positive to starboard."""
+        return self._env[1] / _DEG
+
+    @property
+    def heel_deg(self) -> float:
+        """Heel at the last step, degrees (>= 0)."""
+        return abs(self._env[1]) / _DEG
+
+    @property
+    def sog_m_s(self) -> float:
+        """Speed over the ground, m/s."""
+        return hypot(self._vn, self._ve)
+
+    @property
+    def cog_cw_deg(self) -> float:
+        """Course over the ground, compass degrees in [0, 360) (the heading when not moving)."""
+        vn, ve = self._vn, self._ve
+        if vn != 0.0 or ve != 0.0:
+            return wrap_360(atan2(ve, vn) / _DEG)
+        return y1_wfn_to_heading_cw_deg(self._y1)
+
     # ------------------------------------------------------------------ physics
     def _coeffs(self, attack_deg: float) -> tuple[float, float]:
         """Sail lift and drag coefficients at an angle of attack (deg, >= 0)."""
@@ -259,19 +298,6 @@ class SailingBoatModel:
         eta = drive / ref if ref > 1e-9 and drive > 0.0 else 0.0
         return boom, (1.0 if eta > 1.0 else eta), cl * cb + cd * sb
 
-    def _lateral(self, side_coeff: float, aws: float, u: float) -> tuple[float, float]:
-        """(heel rad >= 0, leeward drift m/s >= 0) from the sail's side force."""
-        f_raw = self._q_sail * side_coeff * aws * aws
-        if f_raw <= 0.0:
-            return 0.0, 0.0
-        pm = self._phi_max
-        phi = pm * tanh(atan(f_raw * self._arm / self._rm) / pm)
-        f = self._rm * tan(phi) / self._arm  # the side force that heel leaves (the crew depowers above it)
-        au = self._a_lat * abs(u)
-        c = self._c_lat
-        v = (-au + sqrt(au * au + 4.0 * c * f / self._q_lat)) / (2.0 * c)
-        return phi, v
-
     def step(self, dt_s: float, rudder_left_deg: float, sheet_deg: float = 0.0) -> SailState:
         """Advance ``dt_s`` with the rudder commanded to ``rudder_left_deg`` and the sheet at ``sheet_deg``.
 
@@ -284,22 +310,14 @@ class SailingBoatModel:
 
     def advance(self, dt_s: float, rudder_left_deg: float, sheet_deg: float = 0.0) -> None:
         """``step`` without building the state (it is built when ``state`` is next read)."""
-        self._step(*self._checked(dt_s, rudder_left_deg, sheet_deg))
-        self._state_cache = None
+        self.advance_steps(1, dt_s, rudder_left_deg, sheet_deg)
 
     def advance_steps(self, n: int, dt_s: float, rudder_left_deg: float, sheet_deg: float = 0.0) -> None:
         """``n`` calls of ``advance`` with the same commands (the live loop's chunk between two guidance
-        ticks), checked once: the same arithmetic, bit for bit."""
+        ticks), checked once: the same arithmetic, bit for bit. ParameterError for a bad count, a step
+        that is not > 0 or a command that is not finite; the rudder command is held within its stop."""
         if not (isinstance(n, int) and n >= 0):
             raise ParameterError(f"advance_steps needs a step count n >= 0, got {n!r}")
-        dt, cmd, sheet = self._checked(dt_s, rudder_left_deg, sheet_deg)
-        step = self._step
-        for _ in range(n):
-            step(dt, cmd, sheet)
-        self._state_cache = None
-
-    def _checked(self, dt_s: float, rudder_left_deg: float, sheet_deg: float) -> tuple[float, float, float]:
-        """(dt, the rudder command within its stop, the sheet) as plain floats, or ParameterError."""
         if not (dt_s > 0.0 and dt_s - dt_s == 0.0 and rudder_left_deg - rudder_left_deg == 0.0
                 and sheet_deg - sheet_deg == 0.0):
             raise ParameterError(f"step needs dt_s > 0 and finite commands, got {dt_s!r}, "
@@ -307,7 +325,15 @@ class SailingBoatModel:
         lim = self._lim
         cmd = lim if rudder_left_deg > lim else (-lim if rudder_left_deg < -lim else float(rudder_left_deg))
         # plain floats: a numpy scalar would slow every later operation
-        return float(dt_s), cmd, float(sheet_deg)
+        dt = float(dt_s)
+        sheet = float(sheet_deg)
+        if n == 1:  # the live loop's chunk (the sailing boat steps once per guidance tick)
+            self._step(dt, cmd, sheet)
+        else:
+            step = self._step
+            for _ in range(n):
+                step(dt, cmd, sheet)
+        self._state_cache = None
 
     def _step(self, dt_s: float, cmd: float, sheet_deg: float) -> None:
         """One step with checked commands: rudder, wind, surge and leeway, yaw (RK4), position."""
@@ -424,7 +450,19 @@ class SailingBoatModel:
         res = (k_res if u >= 0.0 else k_res * self._astern) * u * abs(u)
         force = drive - res + k_wind * aws * ax - self._k_rud * s * s * u * abs(u)
         self._u = u + dt * force / self._m_eff
-        phi, drift = self._lateral(side, aws, u)
+        # heel and leeward drift from the sail's side force
+        f_raw = self._q_sail * side * aws * aws
+        if f_raw <= 0.0:
+            phi = drift = 0.0
+        else:
+            pm = self._phi_max
+            rm = self._rm
+            arm = self._arm
+            phi = pm * tanh(atan(f_raw * arm / rm) / pm)
+            f = rm * tan(phi) / arm  # the side force that heel leaves (the crew depowers above it)
+            au = self._a_lat * abs(u)
+            c = self._c_lat
+            drift = (-au + sqrt(au * au + 4.0 * c * f / self._q_lat)) / (2.0 * c)
         self._v = -drift if awa > 0.0 else drift  # pushed to leeward
         self._env = (boom, (phi if awa <= 0.0 else -phi), aws, awa, wspd, wdir, twa, up, eta)
 
@@ -433,8 +471,6 @@ class SailingBoatModel:
         v = self._v
         boom, roll, aws, awa, tws, twd, twa, up, eta = self._env
         lee = atan2(v, abs(u)) / _DEG if (u != 0.0 or v != 0.0) else 0.0
-        hdg = y1_wfn_to_heading_cw_deg(self._y1)
-        vn, ve = self._vn, self._ve
-        cog = wrap_360(atan2(ve, vn) / _DEG) if (vn != 0.0 or ve != 0.0) else hdg
-        return SailState(self._t, self._n, self._e, hdg, -self._r, self._rud, boom, u, lee, hypot(vn, ve),
-                         cog, abs(roll) / _DEG, roll / _DEG, aws, awa, tws, twd, twa, up, eta)
+        return SailState(self._t, self._n, self._e, self.heading_cw_deg, -self._r, self._rud, boom, u, lee,
+                         self.sog_m_s, self.cog_cw_deg, self.heel_deg, self.roll_deg, aws, awa, tws, twd, twa,
+                         up, eta)

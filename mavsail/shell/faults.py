@@ -66,6 +66,8 @@ _KEYS: dict[str, tuple[str, float, float]] = {
     "serial_baud": ("serial_baud", 1.0, 1e10),
     "queue_bytes": ("queue_bytes", 1.0, 1e9),
 }
+#: the fields where 0 means "no limit" (the default) rather than a value below the range
+_ZERO_IS_OFF = frozenset({"bandwidth_bps", "serial_baud", "queue_bytes"})
 #: what a byte stream can suffer: it cannot lose, duplicate or reorder a datagram it does not have
 STREAM_KEYS = frozenset({"latency_ms", "jitter_ms", "bandwidth_bps", "serial_baud", "queue_bytes", "outage",
                          "profile", "seed"})
@@ -73,6 +75,11 @@ STREAM_KEYS = frozenset({"latency_ms", "jitter_ms", "bandwidth_bps", "serial_bau
 
 class FaultError(ValueError):
     """A fault setting that cannot be used: an unknown key, a bad value, a fault a stream cannot have."""
+
+
+def _in_range(field_name: str, value: float, low: float, high: float) -> bool:
+    """Whether ``value`` is within ``low..high``, or is the 0 that turns a rate or queue limit off."""
+    return low <= value <= high or (field_name in _ZERO_IS_OFF and value == 0.0)
 
 
 @dataclass(frozen=True)
@@ -95,9 +102,8 @@ class DirectionFaults:
     def __post_init__(self) -> None:
         for key, (name, low, high) in _KEYS.items():
             value = getattr(self, name)
-            zero_ok = name in ("bandwidth_bps", "serial_baud", "queue_bytes")
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
-                    low <= value <= high or (zero_ok and value == 0.0)):
+            number = isinstance(value, (int, float)) and not isinstance(value, bool)
+            if not (number and _in_range(name, value, low, high)):
                 raise FaultError(f"{key} must be a number within {low:g}..{high:g}, got {value!r}")
         for t1, t2 in self.outages_s:
             if not (0.0 <= t1 < t2 < math.inf):
@@ -142,6 +148,10 @@ class LinkFaults:
     @property
     def active(self) -> bool:
         return self.down.active or self.up.active
+
+    def stream_problems(self) -> list[str]:
+        """The keys set either way that a byte stream cannot have, sorted."""
+        return sorted({*self.down.stream_problems(), *self.up.stream_problems()})
 
 
 def _number(key: str, text: str) -> float:
@@ -196,13 +206,12 @@ def _field_value(key: str, name: str, value: str) -> tuple[str, Any]:
         raise FaultError(f"unknown link fault {key!r} (known: {known}; prefix down. or up. for one way)")
     field_name, low, high = _KEYS[name]
     number = _number(key, value)
-    zero_ok = field_name in ("bandwidth_bps", "serial_baud", "queue_bytes")
-    if not (low <= number <= high or (zero_ok and number == 0.0)):
+    if not _in_range(field_name, number, low, high):
         raise FaultError(f"{key}={value!r}: must be within {low:g}..{high:g}")
     return field_name, number
 
 
-def _apply(base: DirectionFaults, changes: list[tuple[int, str, Any]]) -> DirectionFaults:
+def _apply(base: DirectionFaults, changes: Iterable[tuple[int, str, Any]]) -> DirectionFaults:
     """``base`` with ``changes`` (rank, field, value): a profile first, then both-way keys, then one-way."""
     values: dict[str, Any] = {}
     for _, name, value in sorted(changes, key=lambda change: change[0]):
@@ -211,6 +220,52 @@ def _apply(base: DirectionFaults, changes: list[tuple[int, str, Any]]) -> Direct
         else:
             values[name] = value
     return dataclasses.replace(base, **values)
+
+
+@dataclass(frozen=True)
+class FaultQuery:
+    """A link URL's fault query, parsed and checked once; :meth:`over` lays it over any settings.
+
+    ``down`` and ``up``: the (rank, field, value) changes of each direction; ``seed``: the query's
+    ``seed=``, or None.
+    """
+
+    down: tuple[tuple[int, str, Any], ...] = ()
+    up: tuple[tuple[int, str, Any], ...] = ()
+    seed: int | None = None
+
+    @classmethod
+    def parse(cls, query: str, *, stream: bool = False) -> FaultQuery:
+        """Parse and check ``query`` (see :func:`parse_faults`), or raise FaultError naming the key."""
+        seed = None
+        changes: dict[str, list[tuple[int, str, Any]]] = {"down": [], "up": []}
+        for key, value in _split_query(query):
+            direction, dot, name = key.partition(".")
+            if not dot:
+                direction, name = "", key
+            elif direction not in DIRECTIONS:
+                raise FaultError(f"link fault {key!r}: the prefix must be down. or up.")
+            if stream and name not in STREAM_KEYS:
+                raise FaultError(f"link fault {key!r} does not apply to a TCP stream (it can have "
+                                 f"{', '.join(sorted(STREAM_KEYS - {'seed'}))}; seed)")
+            if name == "seed":
+                if direction:
+                    raise FaultError(f"link fault {key!r}: the seed is one per link, without a prefix")
+                if not value.isdigit():
+                    raise FaultError(f"{key}={value!r}: the seed must be a whole number >= 0")
+                seed = int(value)
+                continue
+            field_name, parsed = _field_value(key, name, value)
+            rank = 0 if field_name == "profile" else (2 if direction else 1)
+            for each in ([direction] if direction else DIRECTIONS):
+                changes[each].append((rank, field_name, parsed))
+        return cls(tuple(changes["down"]), tuple(changes["up"]), seed)
+
+    def over(self, base: LinkFaults | None = None) -> LinkFaults:
+        """``base`` (default: no faults) with this query's settings; what the query does not name stays."""
+        base = base or LinkFaults()
+        return LinkFaults(_apply(base.down, self.down), _apply(base.up, self.up),
+                          base.seed if self.seed is None else self.seed)
 
 
 def parse_faults(query: str, *, stream: bool = False, base: LinkFaults | None = None) -> LinkFaults:
@@ -226,30 +281,7 @@ def parse_faults(query: str, *, stream: bool = False, base: LinkFaults | None = 
     FaultError
         Naming the first unknown key, bad value or fault a stream cannot have.
     """
-    base = base or LinkFaults()
-    seed = base.seed
-    changes: dict[str, list[tuple[int, str, Any]]] = {"down": [], "up": []}
-    for key, value in _split_query(query):
-        direction, dot, name = key.partition(".")
-        if not dot:
-            direction, name = "", key
-        elif direction not in DIRECTIONS:
-            raise FaultError(f"link fault {key!r}: the prefix must be down. or up.")
-        if stream and name not in STREAM_KEYS:
-            raise FaultError(f"link fault {key!r} does not apply to a TCP stream (it can have "
-                             f"{', '.join(sorted(STREAM_KEYS - {'seed'}))}; seed)")
-        if name == "seed":
-            if direction:
-                raise FaultError(f"link fault {key!r}: the seed is one per link, without a prefix")
-            if not value.isdigit():
-                raise FaultError(f"{key}={value!r}: the seed must be a whole number >= 0")
-            seed = int(value)
-            continue
-        field_name, parsed = _field_value(key, name, value)
-        rank = 0 if field_name == "profile" else (2 if direction else 1)
-        for each in ([direction] if direction else DIRECTIONS):
-            changes[each].append((rank, field_name, parsed))
-    return LinkFaults(_apply(base.down, changes["down"]), _apply(base.up, changes["up"]), seed)
+    return FaultQuery.parse(query, stream=stream).over(base)
 
 
 def describe(faults: DirectionFaults) -> str:
@@ -336,10 +368,15 @@ class FaultPipeline:
         self.faults = DirectionFaults()
         self.configure(faults or DirectionFaults())
 
-    def configure(self, faults: DirectionFaults, seed: int | str | None = None) -> None:
-        """Use ``faults`` from now on (what waits keeps its time); a new ``seed`` restarts the draws."""
-        if self.stream and faults.stream_problems():
-            raise FaultError(f"a TCP stream cannot have {', '.join(faults.stream_problems())}")
+    def configure(self, faults: DirectionFaults, seed: int | str | None = None, *,
+                  stream_checked: bool = False) -> None:
+        """Use ``faults`` from now on (what waits keeps its time); a new ``seed`` restarts the draws.
+
+        ``stream_checked``: the caller has made sure a stream's ``faults`` are ones a stream can have (a
+        link checks both directions before it changes either), so they are not checked again here.
+        """
+        if self.stream and not stream_checked and (problems := faults.stream_problems()):
+            raise FaultError(f"a TCP stream cannot have {', '.join(problems)}")
         if seed is not None and seed != self._seed:
             self._seed, self._rng = seed, {}
         self.faults = faults
@@ -366,7 +403,8 @@ class FaultPipeline:
             self._bad_state = not self._bad_state
         return self._bad_state
 
-    def _dropped(self, datagram: bytes, now_s: float, outage_s: float) -> bool:
+    def _dropped(self, outage_s: float) -> bool:
+        """Whether an outage, loss or a burst takes the next datagram (counted)."""
         faults, counters = self.faults, self.counters
         if any(t1 <= outage_s < t2 for t1, t2 in faults.outages_s):
             counters.dropped_outage += 1
@@ -377,11 +415,6 @@ class FaultPipeline:
         if self._burst_loses():
             counters.dropped_burst += 1
             return True
-        if faults.rate_bytes_s < math.inf and not self.stream:
-            occupancy = self._bandwidth.occupancy(now_s)
-            if occupancy + len(datagram) > faults.queue_limit_bytes:
-                counters.dropped_queue += 1
-                return True
         return False
 
     def _corrupt(self, datagram: bytes) -> bytes:
@@ -403,11 +436,15 @@ class FaultPipeline:
                 self._ready_s = now_s
             self._ready.append((datagram, tag))  # the common case, kept cheap: the live loop sends a lot
             return
-        if not datagram or self._dropped(datagram, now_s, now_s if outage_s is None else outage_s):
+        if not datagram or self._dropped(now_s if outage_s is None else outage_s):
             return
         start_s = now_s
         if faults.rate_bytes_s < math.inf:
-            if self._bandwidth.occupancy(now_s) > 0:
+            occupancy = self._bandwidth.occupancy(now_s)
+            if not self.stream and occupancy + len(datagram) > faults.queue_limit_bytes:
+                counters.dropped_queue += 1  # the radio's buffer is full (a stream waits instead)
+                return
+            if occupancy > 0:
                 counters.queued += 1
             start_s = self._bandwidth.send(len(datagram), now_s, faults)
             counters.max_queue_bytes = max(counters.max_queue_bytes, self._bandwidth.queued_bytes)

@@ -25,8 +25,9 @@ with signing on, a good signature): a stray or forged datagram from another sock
 
 A poor radio: what is sent and received passes the link's ``down`` and ``up`` fault pipelines
 (:mod:`mavsail.shell.faults`), set by the URL's query (``udpout:127.0.0.1:14550?loss=20``), by
-:class:`Impairment` (``--loss/--latency/--jitter``, every link) or :meth:`Link.set_faults` while the boat
-runs; delays run on ``wall_s``, outages on ``sim_s``, and what waits is let go by :meth:`Link.release`.
+``mavsail run --loss/--latency/--jitter`` (every link), :meth:`Link.impair` or :meth:`Link.set_faults`
+while the boat runs; delays run on ``wall_s``, outages on ``sim_s``, and what waits is let go by
+:meth:`Link.release`.
 ``outbound_filter`` / ``inbound_filter`` (``bytes -> list[bytes]``) come first, a seam for tests.
 """
 
@@ -54,6 +55,7 @@ from mavsail.shell.signing import (
     signing_key_from_passphrase,
     unix_to_ticks,
 )
+from mavsail.vehicle.packet import PacketEncoder
 
 logger = logging.getLogger(__name__)
 
@@ -138,6 +140,7 @@ class Link:
         self._down = FaultPipeline(stream=self.stream)
         self._up = FaultPipeline(stream=self.stream)
         self._codec = _new_codec(src_system)
+        self._encoder = PacketEncoder(self._codec)
         self._signing = SigningState()
         self._unencodable_logged: set[str] = set()
 
@@ -157,16 +160,15 @@ class Link:
         FaultError
             A bad setting, or one a TCP stream cannot have; nothing changes.
         """
-        if isinstance(faults, str):
+        if isinstance(faults, str):  # the parser refuses what a stream cannot have, naming the key
             faults = parse_faults(faults, stream=self.stream, base=self.faults)
-        problems = faults.down.stream_problems() + faults.up.stream_problems() if self.stream else []
-        if problems:
-            raise FaultError(f"a TCP stream cannot have {', '.join(sorted(set(problems)))}")
+        elif self.stream and (problems := faults.stream_problems()):
+            raise FaultError(f"a TCP stream cannot have {', '.join(problems)}")
         if seed is not None:
             self._fault_seed = seed
         link_seed = faults.seed if faults.seed is not None else self._fault_seed
-        self._down.configure(faults.down, seed=f"{link_seed}:{self.number}:down")
-        self._up.configure(faults.up, seed=f"{link_seed}:{self.number}:up")
+        self._down.configure(faults.down, seed=f"{link_seed}:{self.number}:down", stream_checked=True)
+        self._up.configure(faults.up, seed=f"{link_seed}:{self.number}:up", stream_checked=True)
         self.faults = faults
 
     def fault_report(self) -> dict[str, dict[str, Any]]:
@@ -267,7 +269,7 @@ class Link:
         if self._signing.key is not None:
             self._codec.signing.timestamp = self._signing.next_outgoing()
         try:
-            data = msg.pack(self._codec)
+            data = self._encoder.encode(msg)  # msg.pack(self._codec)'s bytes, for less
         except Exception as exc:  # struct.error, TypeError, OverflowError...: whatever pack raises
             self.counters.tx_unencodable += 1
             name = msg.get_type()
