@@ -37,7 +37,12 @@ def wrap_180(deg: float) -> float:
 
 def y1_wfn_to_heading_cw_deg(y1_wfn_deg: float) -> float:
     """Compass heading (clockwise from north, [0, 360)) of a paper heading in degrees west of north."""
-    return wrap_360(-y1_wfn_deg)
+    out = fmod(-y1_wfn_deg, 360.0)  # wrap_360(-y1), written out as wrap_180 is
+    if out < 0.0:
+        out += 360.0
+        if out >= 360.0:
+            return 0.0
+    return out
 
 
 def heading_cw_to_y1_wfn_deg(heading_cw_deg: float) -> float:

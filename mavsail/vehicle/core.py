@@ -50,7 +50,10 @@ SERVO_CHANNELS = 16
 FUNCTION_CHANNELS = (1, 3)
 #: a sailing boat's mainsail output (ArduPilot's SERVO4_FUNCTION 89), also not DO_SET_SERVO's
 SAIL_CHANNEL = 4
-__all__ = ["SPEED_COAST_TAU_S", "SPEED_RISE_TAU_S", "BoatCore", "Part"]
+__all__ = ["SPEED_COAST_TAU_S", "SPEED_RISE_TAU_S", "BoatCore", "Part", "Steer"]
+#: what a guidance tick steers by: (heading set point, paper frame, or None; the rudder held without one;
+#: whether the ticks after it would return the same and do nothing else until the boat is told something)
+Steer = tuple[float | None, float, bool]
 #: the yaw model the physics runs follows the real speed once it has moved this fraction of the commanded
 #: speed (rudder force grows with V^2 and damping with V: a 1% step changes them by at most 2%)
 _MODEL_SPEED_STEP = 0.01
@@ -105,6 +108,8 @@ class BoatCore:
         self.last_now_s = float(now_s)
         self.dt_s = float(config.physics_dt_s if config.sail is None else config.sail.physics_dt_s)
         self.steps = 0
+        #: the step at which :meth:`refresh_state` last copied the physics into ``state``
+        self._state_steps = -1
         self._guidance_every = max(1, round(GUIDANCE_PERIOD_S / self.dt_s))
         self._next_guidance_step = 0
         #: navigator ticks until its next update; 0 = at the next guidance tick
@@ -129,9 +134,10 @@ class BoatCore:
         self.state = modes_mod.BoatState(self.plane)
         self.state.wp_radius_m = self.param("WP_RADIUS")
         self.state.loiter_radius_m = self.param("LOIT_RADIUS")
-        self._use_rudder = True
-        self._rudder_cmd_left_deg = 0.0
-        self._setpoint_wfn_deg = y1_0
+        #: what the physics steers by until the next guidance tick (a Steer), as the last tick returned it;
+        #: its ``steady`` holds until the boat is told something (:meth:`told`) or its lists change
+        self._steer: Steer = (None, 0.0, False)
+        self._steady_serial = -1
         self.manual_rudder_left_deg = 0.0
         self.manual_pwm = 1500
         self.manual_until_s = -math.inf
@@ -412,16 +418,6 @@ class BoatCore:
         """The pilot's rudder at ``t_s``, centred once the override has lapsed."""
         return self.manual_rudder_left_deg if t_s < self.manual_until_s else 0.0
 
-    def steer_rudder(self, rudder_left_deg: float) -> None:
-        """Hold the rudder at ``rudder_left_deg`` until the next guidance tick (no control law)."""
-        self._use_rudder = True
-        self._rudder_cmd_left_deg = rudder_left_deg
-
-    def steer_to(self, setpoint_wfn_deg: float) -> None:
-        """Steer the paper's rudder law to ``setpoint_wfn_deg`` until the next guidance tick."""
-        self._use_rudder = False
-        self._setpoint_wfn_deg = setpoint_wfn_deg
-
     # --- physics ------------------------------------------------------------------------------------------
     @property
     def time_s(self) -> float:
@@ -440,7 +436,7 @@ class BoatCore:
     @property
     def heading_cw_deg(self) -> float:
         """Compass heading now, degrees clockwise from north in [0, 360)."""
-        return angles.y1_wfn_to_heading_cw_deg(self.physics.y1_wfn_deg)
+        return self.physics.heading_cw_deg
 
     @property
     def lat_lon_deg(self) -> tuple[float, float]:
@@ -457,19 +453,35 @@ class BoatCore:
         st = self.state
         physics = self.physics
         st.t_s = t_s
-        st.y1_wfn_deg = y1 = physics.y1_wfn_deg
+        st.y1_wfn_deg = physics.y1_wfn_deg
         st.rate_wfn_deg_s = physics.rate_wfn_deg_s
-        st.heading_cw_deg = angles.y1_wfn_to_heading_cw_deg(y1)
-        st.north_m = self.north_m
-        st.east_m = self.east_m
+        st.heading_cw_deg = physics.heading_cw_deg
+        st.north_m = physics.north_m
+        st.east_m = physics.east_m
         st.speed_m_s = physics.speed_m_s
+        self._state_steps = self.steps
 
-    def advance(self, now_s: float, guidance_tick: Callable[[float], None]) -> None:
+    def told(self) -> None:
+        """The boat was told something (a message, a parameter, a part's timer acted): the next guidance
+        tick runs, whatever the last one said about the ticks after it."""
+        self._steer = (*self._steer[:2], False)
+
+    @staticmethod
+    def _settled(physics: Any) -> bool:
+        """The paper boat at its drive speed, with the model of that speed: nothing moves either."""
+        return physics.speed_m_s == physics.drive_m_s == physics.model_speed_m_s
+
+    def advance(self, now_s: float, guidance_tick: Callable[[float], Steer]) -> None:
         """Step physics in fixed steps up to ``now_s`` (time never runs backwards).
 
-        ``guidance_tick(t_s)`` runs every guidance period; between two ticks the set point or rudder is
-        fixed and the physics runs the chunk of steps in one call, with the motor's speed (the paper's
-        boat) as the arming state gives it at the chunk's start.
+        ``guidance_tick(t_s)`` runs every guidance period, ``state`` refreshed to ``t_s`` first, and returns
+        what to steer by until the next tick (a :data:`Steer`): ``(setpoint_wfn_deg, rudder_left_deg,
+        steady)``, the paper's rudder law to a heading set point, or with a set point of None the rudder held
+        at ``rudder_left_deg``. ``steady`` says the next ticks would return the same and do nothing else
+        until the boat is told something (:meth:`told`: the vehicle calls it for every message, parameter
+        set and part's timer that acts) or its lists change: they are skipped until then. Between two ticks
+        the physics runs the chunk of steps in one call, with the motor's speed (the paper's boat) as the
+        arming state gives it at the chunk's start.
         """
         if not now_s > self.last_now_s:  # also refuses NaN
             return
@@ -482,19 +494,37 @@ class BoatCore:
             return
         physics = self.physics
         run = physics.run
+        paper = not physics.sailing
+        every = self._guidance_every
+        next_tick = self._next_guidance_step
+        setpoint_wfn_deg, rudder_left_deg, steady = self._steer
+        if steady and self._steady_serial != self.mission.serial:  # a list changed under the navigator
+            steady = False
+        # the motor's speed as the arming state gives it (drive_speed_m_s(), inline): only a tick changes it
+        physics.drive_m_s = self.target_speed_m_s if self.armed else 0.0
         while steps < target:
-            if steps >= self._next_guidance_step:
-                self.steps = steps
-                guidance_tick(boot_s + steps * dt)
-                self._next_guidance_step = steps + self._guidance_every
-                self._follow_speed()
-            next_tick = self._next_guidance_step
+            if steps >= next_tick:
+                if not steady:
+                    self.steps = steps
+                    t_s = boot_s + steps * dt
+                    if self._state_steps != steps:  # not yet copied at the end of the last advance
+                        self.refresh_state(t_s)
+                    self._steer = setpoint_wfn_deg, rudder_left_deg, steady = guidance_tick(t_s)
+                    physics.drive_m_s = self.target_speed_m_s if self.armed else 0.0
+                    if steady:
+                        self._steady_serial = self.mission.serial
+                next_tick = steps + every
+                if paper and physics.speed_m_s != physics.model_speed_m_s:  # type: ignore[attr-defined]
+                    self._follow_speed()  # the speed changed since the model was set
+                if steady and paper and target - steps >= 2 * every and self._settled(physics):
+                    # the ticks of the whole chunks ahead would be skipped and the speed stays: one call
+                    count = (target - steps) // every
+                    physics.run_chunks(count, every, setpoint_wfn_deg, rudder_left_deg)  # type: ignore
+                    steps = next_tick = steps + count * every
+                    continue
             n = (target if target < next_tick else next_tick) - steps
-            physics.drive_m_s = self.target_speed_m_s if self.armed else 0.0  # drive_speed_m_s(), inline
-            if self._use_rudder:
-                run(n, None, self._rudder_cmd_left_deg)
-            else:
-                run(n, self._setpoint_wfn_deg, 0.0)
+            run(n, setpoint_wfn_deg, rudder_left_deg)
             steps += n
         self.steps = steps
+        self._next_guidance_step = next_tick
         self.refresh_state(boot_s + steps * dt)

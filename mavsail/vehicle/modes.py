@@ -99,6 +99,11 @@ class Mode:
 
     Class attributes give the HEARTBEAT ``base_mode`` bits (``autopilot`` = GUIDED_ENABLED, ``manual_input``,
     ``stabilized``) and whether arming is allowed in the mode.
+
+    ``steady`` is True while :meth:`setpoint_wfn_deg` would return the same set point at every later call,
+    doing nothing else a later call reads, until the mode is told something (entered, armed, given a
+    target, polled): the guidance ticks of one :meth:`BoatCore.advance` after its first may then be
+    skipped. False unless a mode says so.
     """
 
     number: ClassVar[int] = -1
@@ -107,6 +112,7 @@ class Mode:
     manual_input: ClassVar[bool] = False
     stabilized: ClassVar[bool] = False
     armable: ClassVar[bool] = True
+    steady: bool = False
 
     def __init__(self, state: BoatState) -> None:
         self.state = state
@@ -155,6 +161,7 @@ class HoldMode(Mode):
 
     number = ROVER_MODE_NUMBERS["HOLD"]
     name = "HOLD"
+    steady = True  # the heading it entered with, until entered again
 
 
 class GuidedMode(Mode):
@@ -293,22 +300,24 @@ class GuidedMode(Mode):
         if dt < 0.0:
             dt = 0.0
         self._last_update_s = now_s
-        st = self.state
-        if self._navigating():
-            heading = self.navigator.last_output.heading_cw_deg
-            if heading is not None:
-                self._sp_wfn_deg = st.setpoint_for_heading_cw_deg(heading)
-        elif self._position_ne_m is not None:
-            n, e = self._position_ne_m
-            if geo.distance_m(st.north_m, st.east_m, n, e) <= st.wp_radius_m:
+        position = self._position_ne_m
+        if position is not None:
+            st = self.state
+            if self.navigator.activity == "guided":  # _navigating(), at 50 Hz
+                heading = self.navigator.last_output.heading_cw_deg
+                if heading is not None:
+                    self._sp_wfn_deg = st.setpoint_for_heading_cw_deg(heading)
+            elif geo.distance_m(st.north_m, st.east_m, *position) <= st.wp_radius_m:
                 self._position_ne_m = None
                 self._reached = True
                 self._sp_wfn_deg = st.y1_wfn_deg
             else:
+                n, e = position
                 self._sp_wfn_deg = st.setpoint_for_heading_cw_deg(
                     geo.bearing_cw_deg(n - st.north_m, e - st.east_m)
                 )
         elif self._rate_wfn_deg_s is not None:
+            st = self.state
             sp = self._sp_wfn_deg + self._rate_wfn_deg_s * dt
             lead = self.RATE_LEAD_LIMIT_DEG
             self._sp_wfn_deg = min(max(sp, st.y1_wfn_deg - lead), st.y1_wfn_deg + lead)
@@ -324,7 +333,17 @@ class GuidedMode(Mode):
 
     _reached = False
 
+    @property  # type: ignore[override]
+    def steady(self) -> bool:
+        """No position or rate target, and a heading target (if any) reached: the set point stays; the time
+        of this update is read only by a slew or rate started afresh (each resets it)."""
+        return self._position_ne_m is None and self._rate_wfn_deg_s is None and (
+            self._target_wfn_deg is None or self._sp_wfn_deg == self._target_wfn_deg
+        )
+
     def poll(self, now_s: float) -> list[tuple[int, str]]:
+        if now_s < self._streamed_until_s and not self._reached:  # the usual case, at every deadline
+            return []
         texts: list[tuple[int, str]] = []
         if now_s >= self._streamed_until_s:
             self._clear_targets()

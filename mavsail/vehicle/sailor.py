@@ -24,7 +24,7 @@ from mavsail import angles
 from mavsail.model.sailing import KN_M_S
 from mavsail.model.wind import wind_over_water
 from mavsail.vehicle.core import BoatCore
-from mavsail.vehicle.modeswitch import MODE
+from mavsail.vehicle.modes import ROVER_MODE_NUMBERS
 from mavsail.vehicle.navigation import Activity
 from mavsail.vehicle.navigation.sailing import Course, SailingHelm, SailParams
 from mavsail.vehicle.physics import SailingPhysics
@@ -41,8 +41,8 @@ HEEL_EASE_DEG_PER_DEG = 2.0
 _LEG_ACTIVITIES = (Activity.MISSION, Activity.RTL, Activity.GUIDED)
 #: a Course from its six fields in order, without the keyword handling of Course(...): one per tick
 _course = functools.partial(tuple.__new__, Course)
-_HOLD = MODE["HOLD"]
-_GUIDED = MODE["GUIDED"]
+_HOLD = ROVER_MODE_NUMBERS["HOLD"]
+_GUIDED = ROVER_MODE_NUMBERS["GUIDED"]
 
 
 class Sailor:

@@ -21,8 +21,8 @@ from mavsail import angles
 from mavsail.vehicle.arming import Arming
 from mavsail.vehicle.core import SERVO_CHANNELS, BoatCore, Part
 from mavsail.vehicle.failsafe import GcsFailsafe
-from mavsail.vehicle.modeswitch import MODE
-from mavsail.vehicle.outbox import Outgoing
+from mavsail.vehicle.modes import ROVER_MODE_NUMBERS
+from mavsail.vehicle.outbox import ALL_LINKS, Outgoing
 from mavsail.vehicle.pilot import Pilot
 from mavsail.vehicle.services import Services
 from mavsail.vehicle.streams import StreamTable, group_members
@@ -74,6 +74,13 @@ EKF_FLAGS_GOOD = (
 #: rejection threshold
 EKF_VARIANCES = (0.006, 0.005, 0.015, 0.005, 0.0)
 _PWM_CENTRE = 1500
+#: SERVO_OUTPUT_RAW's outputs after the throttle's (servo4..16): DO_SET_SERVO's, 0 until it moves them
+_SPARE_CHANNELS = tuple(range(4, SERVO_CHANNELS + 1))
+_NO_SPARES = (0,) * len(_SPARE_CHANNELS)
+#: RC_CHANNELS 5..18: no pilot input
+_NO_RC = (0,) * 14
+#: math.radians(x) is x times this, to the bit
+_RAD_PER_DEG = math.pi / 180.0
 #: how often a sailing boat sends WIND by default, seconds
 WIND_INTERVAL_S = 1.0
 
@@ -91,8 +98,13 @@ class Telemetry(Part):
         self.arming = arming
         self.pilot = pilot
         self.services = services
+        self._boot_s = core.boot_s
         #: stream tables by link number; the key None (before set_links) serves every link at once
         self._tables: dict[int | None, StreamTable] = {None: StreamTable(core.boot_s)}
+        #: the tables as a tuple, and the one table while a single one serves every link (polled at every
+        #: deadline: no dict walk)
+        self._table_list = tuple(self._tables.values())
+        self._single: StreamTable | None = self._tables[None]
         self.builders: dict[int, Callable[[float], Any]] = {
             m.MAVLINK_MSG_ID_HEARTBEAT: lambda now_s: self.heartbeat(),
             m.MAVLINK_MSG_ID_ATTITUDE: self._attitude,
@@ -135,6 +147,8 @@ class Telemetry(Part):
             return
         template = next(iter(self._tables.values()))
         self._tables = {n: template.copy() for n in numbers}
+        self._table_list = tuple(self._tables.values())
+        self._single = None
 
     @property
     def streams(self) -> StreamTable:
@@ -161,6 +175,15 @@ class Telemetry(Part):
 
     def poll(self, now_s: float) -> list[Outgoing]:
         out: list[Outgoing] = []
+        single = self._single
+        if single is not None:  # one table serves every link (the usual case): each message once
+            builders = self.builders
+            for msg_id in single.due(now_s):
+                builder = builders.get(msg_id)
+                msg = None if builder is None else builder(now_s)
+                if msg is not None:
+                    out.append((ALL_LINKS, msg))
+            return out
         built: dict[int, Any] = {}
         for link, table in self._tables.items():
             for msg_id in table.due(now_s):
@@ -172,8 +195,11 @@ class Telemetry(Part):
         return out
 
     def next_deadline(self) -> float:
+        single = self._single
+        if single is not None:
+            return single.next_deadline()
         deadline = math.inf  # asked at every poll: a loop, no generator
-        for table in self._tables.values():
+        for table in self._table_list:
             table_s = table.next_deadline()
             if table_s < deadline:
                 deadline = table_s
@@ -197,10 +223,10 @@ class Telemetry(Part):
         return build
 
     def _time_boot_ms(self, now_s: float) -> int:
-        return int((now_s - self.core.boot_s) * 1000.0) & 0xFFFFFFFF
+        return int((now_s - self._boot_s) * 1000.0) & 0xFFFFFFFF
 
     def _time_boot_us(self, now_s: float) -> int:
-        return int((now_s - self.core.boot_s) * 1e6)
+        return int((now_s - self._boot_s) * 1e6)
 
     def autopilot_version(self) -> mavlink.MAVLink_autopilot_version_message:
         """AUTOPILOT_VERSION: capabilities, ArduPilot's version number, a uid from the sysid."""
@@ -223,7 +249,7 @@ class Telemetry(Part):
             base |= m.MAV_MODE_FLAG_SAFETY_ARMED
         if self.failsafe.active:
             status = m.MAV_STATE_CRITICAL
-        elif mode.number == MODE["HOLD"]:
+        elif mode.number == ROVER_MODE_NUMBERS["HOLD"]:
             status = m.MAV_STATE_STANDBY
         else:
             status = m.MAV_STATE_ACTIVE
@@ -231,38 +257,44 @@ class Telemetry(Part):
             m.MAV_TYPE_SURFACE_BOAT, m.MAV_AUTOPILOT_ARDUPILOTMEGA, base, mode.number, status, 3
         )
 
-    def _velocity_ne_m_s(self) -> tuple[float, float]:
-        return self.core.physics.ground_velocity_ne_m_s()  # over the ground: with leeway and current
-
+    # the builders below run for every message streamed (ATTITUDE ten times a simulated second): each reads
+    # the physics once, with the boot time and the degrees-to-radians factor at hand
     def _attitude(self, now_s: float) -> Any:
         physics = self.core.physics
-        yaw = math.radians(angles.wrap_180(self.core.heading_cw_deg))
-        rate = math.radians(angles.rate_wfn_to_cw_deg_s(physics.rate_wfn_deg_s))
-        roll = math.radians(physics.roll_deg())  # the heel
-        return m.MAVLink_attitude_message(self._time_boot_ms(now_s), roll, 0.0, yaw, 0.0, 0.0, rate)
+        return m.MAVLink_attitude_message(
+            int((now_s - self._boot_s) * 1000.0) & 0xFFFFFFFF,
+            physics.roll_deg() * _RAD_PER_DEG,  # the heel
+            0.0,
+            angles.wrap_180(physics.heading_cw_deg) * _RAD_PER_DEG,
+            0.0,
+            0.0,
+            angles.rate_wfn_to_cw_deg_s(physics.rate_wfn_deg_s) * _RAD_PER_DEG,
+        )
 
     def _global_position_int(self, now_s: float) -> Any:
         core = self.core
-        lat, lon = core.lat_lon_deg
-        vn, ve = self._velocity_ne_m_s()
+        physics = core.physics
+        lat, lon = core.plane.to_lat_lon(physics.north_m, physics.east_m)
+        vn, ve = physics.ground_velocity_ne_m_s()  # over the ground: with leeway and current
         return m.MAVLink_global_position_int_message(
-            self._time_boot_ms(now_s),
-            int(round(lat * 1e7)),
-            int(round(lon * 1e7)),
-            int(round(core.home_alt_m * 1000.0)),
+            int((now_s - self._boot_s) * 1000.0) & 0xFFFFFFFF,
+            round(lat * 1e7),
+            round(lon * 1e7),
+            round(core.home_alt_m * 1000.0),
             0,
-            int(round(vn * 100.0)),
-            int(round(ve * 100.0)),
+            round(vn * 100.0),
+            round(ve * 100.0),
             0,
-            int(round(self.core.heading_cw_deg * 100.0)) % 36000,
+            round(physics.heading_cw_deg * 100.0) % 36000,
         )
 
     def _local_position_ned(self, now_s: float) -> Any:
         # north/east of the tangent plane's origin (the first home, like ArduPilot's EKF origin); z 0
-        vn, ve = self._velocity_ne_m_s()
-        core = self.core
+        physics = self.core.physics
+        vn, ve = physics.ground_velocity_ne_m_s()
         return m.MAVLink_local_position_ned_message(
-            self._time_boot_ms(now_s), core.north_m, core.east_m, 0.0, vn, ve, 0.0
+            int((now_s - self._boot_s) * 1000.0) & 0xFFFFFFFF, physics.north_m, physics.east_m, 0.0, vn, ve,
+            0.0
         )
 
     def _extended_sys_state(self, now_s: float) -> Any:
@@ -271,25 +303,27 @@ class Telemetry(Part):
 
     def _vfr_hud(self, now_s: float) -> Any:
         # airspeed: the speed through the water (a boat's log); groundspeed over the ground (GPS)
-        physics = self.core.physics
+        core = self.core
+        physics = core.physics
         return m.MAVLink_vfr_hud_message(
-            physics.speed_m_s, physics.ground_speed_m_s(), int(round(self.core.heading_cw_deg)) % 360, 0,
-            self.core.home_alt_m, 0.0
+            physics.speed_m_s, physics.ground_speed_m_s(), round(physics.heading_cw_deg) % 360, 0,
+            core.home_alt_m, 0.0
         )
 
     def _gps_raw_int(self, now_s: float) -> Any:
         core = self.core
-        lat, lon = core.lat_lon_deg
+        physics = core.physics
+        lat, lon = core.plane.to_lat_lon(physics.north_m, physics.east_m)
         return m.MAVLink_gps_raw_int_message(
-            self._time_boot_us(now_s),
+            int((now_s - self._boot_s) * 1e6),
             m.GPS_FIX_TYPE_3D_FIX,
-            int(round(lat * 1e7)),
-            int(round(lon * 1e7)),
-            int(round(core.home_alt_m * 1000.0)),
+            round(lat * 1e7),
+            round(lon * 1e7),
+            round(core.home_alt_m * 1000.0),
             80,
             120,
-            int(round(core.physics.ground_speed_m_s() * 100.0)),
-            int(round(core.physics.course_cw_deg() * 100.0)) % 36000,  # course over the ground
+            round(physics.ground_speed_m_s() * 100.0),
+            round(physics.course_cw_deg() * 100.0) % 36000,  # course over the ground
             14,
         )
 
@@ -341,19 +375,19 @@ class Telemetry(Part):
         )
 
     def _rudder_pwm(self) -> int:
-        limit = self.core.param("RUDDER_LIMIT")
-        pwm = _PWM_CENTRE - 500.0 * self.core.physics.rudder_left_deg / limit
-        return int(round(min(2000.0, max(1000.0, pwm))))
+        core = self.core
+        pwm = _PWM_CENTRE - 500.0 * core.physics.rudder_left_deg / core.param("RUDDER_LIMIT")
+        return round(min(2000.0, max(1000.0, pwm)))
 
     def _servo_output_raw(self, now_s: float) -> Any:
         spare = self.core.servo_pwm
         return m.MAVLink_servo_output_raw_message(
-            self._time_boot_us(now_s) & 0xFFFFFFFF,
+            int((now_s - self._boot_s) * 1e6) & 0xFFFFFFFF,
             0,
             self._rudder_pwm(),
             spare.get(2, 0),
             _PWM_CENTRE,
-            *(spare.get(ch, 0) for ch in range(4, SERVO_CHANNELS + 1)),
+            *([spare.get(ch, 0) for ch in _SPARE_CHANNELS] if spare else _NO_SPARES),
         )
 
     def _rc_channels(self, now_s: float) -> Any:
@@ -361,7 +395,7 @@ class Telemetry(Part):
         ch1 = core.manual_pwm if now_s < core.manual_until_s else _PWM_CENTRE
         centre = _PWM_CENTRE
         return m.MAVLink_rc_channels_message(
-            self._time_boot_ms(now_s), 4, ch1, centre, centre, centre, *([0] * 14), 255
+            int((now_s - self._boot_s) * 1000.0) & 0xFFFFFFFF, 4, ch1, centre, centre, centre, *_NO_RC, 255
         )
 
     def _nav_controller_output(self, now_s: float) -> Any:
@@ -373,9 +407,9 @@ class Telemetry(Part):
         return m.MAVLink_nav_controller_output_message(
             0.0,
             0.0,
-            int(round(bearing)) % 360,
-            int(round(nav.target_bearing_cw_deg)) % 360,
-            min(65535, int(round(nav.wp_dist_m))),
+            round(bearing) % 360,
+            round(nav.target_bearing_cw_deg) % 360,
+            min(65535, round(nav.wp_dist_m)),
             0.0,
             0.0,
             float(nav.xtrack_error_m),
@@ -386,9 +420,9 @@ class Telemetry(Part):
         core = self.core
         n, e = core.plane.to_ne(core.home_lat_deg, core.home_lon_deg)
         return m.MAVLink_home_position_message(
-            int(round(core.home_lat_deg * 1e7)),
-            int(round(core.home_lon_deg * 1e7)),
-            int(round(core.home_alt_m * 1000.0)),
+            round(core.home_lat_deg * 1e7),
+            round(core.home_lon_deg * 1e7),
+            round(core.home_alt_m * 1000.0),
             n,
             e,
             0.0,

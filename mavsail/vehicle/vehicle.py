@@ -88,6 +88,7 @@ class Vehicle:
         core = self._core = BoatCore(config, now_s, self._outbox)
         self._modes = Modes(core)
         self._pilot = Pilot(core, self._modes)
+        self._tick = self._pilot.tick  # bound once: the core is advanced at every poll
         self._failsafe = GcsFailsafe(core, self._modes)
         self._arming = Arming(core, self._failsafe)
         self._services = Services(core)
@@ -105,6 +106,9 @@ class Vehicle:
             self._timed += (self._commands,)
         if core.faults.first("connection.reboot") is not None:
             self._timed += (self._arming,)
+        # the bound methods, looked up once: the shell asks for the deadline and polls many times a second
+        self._polls = tuple(part.poll for part in self._timed)
+        self._deadlines = tuple(part.next_deadline for part in self._timed)
         self._dispatch: dict[str, Any] = dispatch_table(
             (self._failsafe, self._commands, self._params, self._telemetry, self._services, self._setpoints)
         )
@@ -123,6 +127,7 @@ class Vehicle:
         out: list[Outgoing] = []
         try:
             self._advance(now_s)
+            self._core.told()  # whatever the message does, the next guidance tick runs
             now_s = self._core.last_now_s
             self._outbox.drain_into(out)
             self._counters["received"] += 1
@@ -142,25 +147,36 @@ class Vehicle:
 
     def poll(self, now_s: float) -> list[Outgoing]:
         """Advance physics to ``now_s``, run the timers and return the telemetry due by then."""
-        self._advance(now_s)
-        now_s = self._core.last_now_s
+        core = self._core
+        core.advance(now_s, self._tick)
+        now_s = core.last_now_s
         out: list[Outgoing] = []
-        self._outbox.drain_into(out)
-        for part in self._timed:
-            out.extend(part.poll(now_s))
-        self._outbox.drain_into(out)
-        out.extend(self._telemetry.poll(now_s))
+        outbox = self._outbox
+        if outbox.pending:
+            outbox.drain_into(out)
+        for poll in self._polls:
+            due = poll(now_s)
+            if due:
+                out.extend(due)
+        if outbox.pending:
+            outbox.drain_into(out)
+        if out:  # a part's timer acted (a target lapsed, a failsafe, a list's retry ...)
+            core.told()
+        due = self._telemetry.poll(now_s)
+        if not out:
+            return due
+        out.extend(due)
         return out
 
     def next_deadline(self) -> float:
         """Earliest simulated time at which :meth:`poll` has something to send or do."""
-        if self._outbox:
+        if self._outbox.pending:
             return self._core.last_now_s
         deadline = self._telemetry.next_deadline()
-        for part in self._timed:
-            part_deadline = part.next_deadline()
-            if part_deadline is not None and part_deadline < deadline:
-                deadline = part_deadline
+        for part_deadline in self._deadlines:
+            part_s = part_deadline()
+            if part_s < deadline:
+                deadline = part_s
         return deadline
 
     def set_links(self, link_numbers: Iterable[int]) -> None:
@@ -212,6 +228,7 @@ class Vehicle:
 
     def set_param(self, name: str, value: float) -> str | None:
         """Set a parameter as PARAM_SET does; return None when accepted or the reason it was refused."""
+        self._core.told()
         return self._core.set_param(name, value)
 
     def mission_state(self) -> dict[str, Any]:
@@ -308,7 +325,7 @@ class Vehicle:
 
     # --- internals ----------------------------------------------------------------------------------------
     def _advance(self, now_s: float) -> None:
-        self._core.advance(now_s, self._pilot.tick)
+        self._core.advance(now_s, self._tick)
 
     def _is_for_me(self, msg: Any) -> bool:
         sysid = self._core.sysid
