@@ -17,6 +17,8 @@ from math import fmod
 
 def wrap_360(deg: float) -> float:
     """Return ``deg`` wrapped into [0, 360)."""
+    if 0.0 <= deg < 360.0:  # fmod gives back an angle already in range (bit for bit, -0.0 too)
+        return deg
     out = fmod(deg, 360.0)
     if out < 0.0:
         out += 360.0

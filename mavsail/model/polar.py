@@ -179,7 +179,9 @@ class Polar:
 
     def speed_kn(self, twa_deg: float, tws_kn: float) -> float:
         """Boat speed (kn) at a true wind angle (deg, either side, folded into [0, 180]) and speed (kn)."""
-        a = abs(twa_deg) % 360.0
+        a = abs(twa_deg)
+        if not a < 360.0:  # a wind angle off a heading is already in [0, 180]: no remainder to take
+            a %= 360.0
         if a > 180.0:
             a = 360.0 - a
         if tws_kn != self._tws_cached:
@@ -187,21 +189,22 @@ class Polar:
             self._tws_blend = self._blend(tws_kn)
         lo, hi, f_lo, f_hi = self._tws_blend
         if hi is None:
-            return lo.speed(a) if f_lo is None else lo.speed(a) * f_lo
-        return lo.speed(a) * f_lo + hi.speed(a) * f_hi
+            return lo(a) if f_lo is None else lo(a) * f_lo
+        return lo(a) * f_lo + hi(a) * f_hi
 
     def _blend(self, tws_kn: float) -> tuple:
-        """How the columns blend at ``tws_kn``: (column, None, scale or None, None) or (column, column,
-        1 - f, f). A steady wind asks for the same TWS step after step, so the last one is kept."""
+        """How the columns blend at ``tws_kn``: (column's speed, None, scale or None, None) or (column's
+        speed, column's speed, 1 - f, f). A steady wind asks for the same TWS step after step, so the last
+        one is kept (with the columns' bound methods, looked up once)."""
         ws = self.tws_kn
         cols = self._cols
         if tws_kn <= ws[0]:
-            return cols[0], None, (tws_kn / ws[0] if tws_kn > 0.0 else 0.0), None
+            return cols[0].speed, None, (tws_kn / ws[0] if tws_kn > 0.0 else 0.0), None
         if tws_kn >= ws[-1]:
-            return cols[-1], None, None, None
+            return cols[-1].speed, None, None, None
         j = bisect.bisect_right(ws, tws_kn) - 1
         f = (tws_kn - ws[j]) / (ws[j + 1] - ws[j])
-        return cols[j], cols[j + 1], 1.0 - f, f
+        return cols[j].speed, cols[j + 1].speed, 1.0 - f, f
 
     def beat_angle_at(self, tws_kn: float) -> float:
         """The beat angle (deg) interpolated linearly in TWS (held outside the table)."""

@@ -259,6 +259,17 @@ class SailingBoatModel:
             return wrap_360(atan2(ve, vn) / _DEG)
         return y1_wfn_to_heading_cw_deg(self._y1)
 
+    def ground_velocity_ne_m_s(self) -> tuple[float, float]:
+        """(north, east) over the ground, m/s, as ``sog_m_s`` along ``cog_cw_deg`` (the same bits as from
+        those two, which the reports give, not the raw components)."""
+        vn, ve = self._vn, self._ve
+        sog = hypot(vn, ve)
+        if vn != 0.0 or ve != 0.0:
+            h = wrap_360(atan2(ve, vn) / _DEG) * _DEG
+        else:
+            h = y1_wfn_to_heading_cw_deg(self._y1) * _DEG
+        return sog * cos(h), sog * sin(h)
+
     # ------------------------------------------------------------------ physics
     def _coeffs(self, attack_deg: float) -> tuple[float, float]:
         """Sail lift and drag coefficients at an angle of attack (deg, >= 0)."""

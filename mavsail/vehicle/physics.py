@@ -230,10 +230,7 @@ class SailingPhysics:
     def ground_velocity_ne_m_s(self) -> tuple[float, float]:
         velocity = self._ground_velocity
         if velocity is None:  # first read since the last run: the helm and telemetry read it in one tick
-            boat = self.boat
-            h = math.radians(boat.cog_cw_deg)
-            sog = boat.sog_m_s
-            velocity = self._ground_velocity = (sog * math.cos(h), sog * math.sin(h))
+            velocity = self._ground_velocity = self.boat.ground_velocity_ne_m_s()
         return velocity
 
     def ground_speed_m_s(self) -> float:
