@@ -187,6 +187,9 @@ class SailingBoatModel:
         nan = math.nan  # never equal to anything: the first step computes
         self._memo_twa = self._memo_tws = self._memo_awa = self._memo_sheet = nan
         self._memo_up = 0.0
+        #: the wind's and the current's floats the air's velocity over the water was last worked out from
+        self._memo_wdir = self._memo_wspd = self._memo_cn = self._memo_ce = None
+        self._memo_air = (0.0, 0.0)
         self._memo_sail = (0.0, 0.0, 0.0)
 
     # ------------------------------------------------------------------ read-only state
@@ -425,9 +428,12 @@ class SailingBoatModel:
         ``s``: the sine of the rudder angle (its drag)."""
         # the air's velocity over the water, in the body frame (x forward, y starboard)
         h = hdg_deg * _DEG
-        a = wdir * _DEG
-        an = -wspd * cos(a) - cn
-        ae = -wspd * sin(a) - ce
+        if wdir is not self._memo_wdir or wspd is not self._memo_wspd or cn is not self._memo_cn \
+                or ce is not self._memo_ce:  # a steady wind hands over the same float objects every step
+            self._memo_wdir, self._memo_wspd, self._memo_cn, self._memo_ce = wdir, wspd, cn, ce
+            a = wdir * _DEG
+            self._memo_air = (-wspd * cos(a) - cn, -wspd * sin(a) - ce)
+        an, ae = self._memo_air
         ch, sh = cos(h), sin(h)
         wx = an * ch + ae * sh
         wy = -an * sh + ae * ch

@@ -20,7 +20,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from mavsail import angles
+from mavsail.angles import wrap_180, wrap_360
 from mavsail.model.sailing import KN_M_S
 from mavsail.model.wind import wind_over_water
 from mavsail.vehicle.core import BoatCore
@@ -41,6 +41,7 @@ HEEL_EASE_DEG_PER_DEG = 2.0
 _LEG_ACTIVITIES = (Activity.MISSION, Activity.RTL, Activity.GUIDED)
 #: a Course from its six fields in order, without the keyword handling of Course(...): one per tick
 _course = functools.partial(tuple.__new__, Course)
+_RAD = math.pi / 180.0
 _HOLD = ROVER_MODE_NUMBERS["HOLD"]
 _GUIDED = ROVER_MODE_NUMBERS["GUIDED"]
 
@@ -129,7 +130,9 @@ class Sailor:
                 heel = boat.heel_deg
                 if heel > heel_max:
                     sheet += HEEL_EASE_DEG_PER_DEG * (heel - heel_max)
-            sheet = min(hi, max(lo, sheet))
+            # min(hi, max(lo, sheet)) as comparisons (the same choice, NaN and signed zeros alike)
+            sheet = sheet if sheet > lo else lo
+            sheet = sheet if sheet < hi else hi
         self.physics.sheet_deg = sheet
         if sheet != self._pwm_sheet_deg:  # a settled boat holds its sheet: its PWM is the last one
             self._pwm_sheet_deg = sheet
@@ -147,7 +150,8 @@ class Sailor:
             if leg is not None:
                 out = nav.last_output
                 vn, ve = self.physics.ground_velocity_ne_m_s()
-                rate = -vn * math.sin(math.radians(leg)) + ve * math.cos(math.radians(leg))
+                leg_rad = leg * _RAD  # math.radians' product
+                rate = -vn * math.sin(leg_rad) + ve * math.cos(leg_rad)
                 return _course(
                     (desired_cw_deg, out.target_bearing_deg, out.xtrack_error_m, leg, rate, False))
         return _course((desired_cw_deg, None, 0.0, None, 0.0, mode.number == _GUIDED))
@@ -157,20 +161,24 @@ class Sailor:
         core = self.core
         helm = self.helm
         nav = core.navigator
-        course = self._course(angles.y1_wfn_to_heading_cw_deg(setpoint_wfn_deg))
+        state = core.state
+        course = self._course(wrap_360(-setpoint_wfn_deg))  # the set point's compass heading
         key = (core.mode.number, nav.activity, nav.current_seq, course.target_bearing_cw_deg is None)
         if key != self._course_key:
             self._course_key = key
             helm.reset()
         twd, tws = self.water_wind()
-        heading = helm.heading(t_s, course, core.state.heading_cw_deg, twd, tws)
+        heading = helm.heading(t_s, course, state.heading_cw_deg, twd, tws)
         if helm.texts:
             for warning, text in helm.texts:
                 severity = mavlink.MAV_SEVERITY_WARNING if warning else mavlink.MAV_SEVERITY_INFO
                 core.outbox.statustext(severity, text)
             helm.texts.clear()
         self.sailed_cw_deg = heading
-        return core.state.setpoint_for_heading_cw_deg(heading)
+        # state.setpoint_for_heading_cw_deg(heading) without its two calls: the heading's paper angle, the
+        # short way round from the boat's
+        y1 = state.y1_wfn_deg
+        return y1 + wrap_180(wrap_360(-heading) - y1)
 
     # --- commands -----------------------------------------------------------------------------------------
     def aux_function(self, cmd: Any, now_s: float) -> tuple[int, list[Any]]:
