@@ -31,6 +31,7 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from mavsail.model.stepper import COMPILED_CORE
 from mavsail.testing import Lockstep
 from mavsail.vehicle.packet import PacketDecoder, PacketEncoder
 
@@ -109,7 +110,8 @@ def main(argv: list[str] | None = None) -> int:
     best_s, cpu_s, count = min(runs)
     per_hour = 3600.0 / args.sim_s
     task = "AUTO, a looping square" if args.auto else "GUIDED, a heading"
-    what = f"{args.boat or 'the paper boat'}, {task}"
+    core = "compiled" if COMPILED_CORE else "pure-Python"
+    what = f"{args.boat or 'the paper boat'}, {task}, {core} stepper core"
     print(f"lockstep, {what}: {args.sim_s:g} s simulated in {best_s:.2f} s wall, "
           f"{cpu_s:.2f} s CPU "
           f"({args.sim_s / best_s:.0f}x real time), "
