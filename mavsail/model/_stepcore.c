@@ -122,21 +122,38 @@ static int read_consts(PyObject *tup, Consts *c) {
     return 0;
 }
 
-/* a ring's item as a double; sets *err on a non-number (the rings hold only floats) */
-static inline double item(PyObject *list, Py_ssize_t i, int *err) {
-    PyObject *o = PyList_GET_ITEM(list, i);
-    if (PyFloat_CheckExact(o)) return PyFloat_AS_DOUBLE(o);
-    double v = PyFloat_AsDouble(o);
-    if (v == -1.0 && PyErr_Occurred()) *err = 1;
-    return v;
+/* the lists are the stepper's and can change length between runs (or in a __float__ that reading the state
+ * ran); the loop indexes them unchecked, so this is checked last before it */
+static int check_rings(Consts *c) {
+    return get_ring(c->ry, c->size, &c->ry) || get_ring(c->rr, c->size, &c->rr)
+           || get_ring(c->fyl, c->size, &c->fyl) || get_ring(c->frl, c->size, &c->frl)
+           || get_ring(c->fyr, c->size, &c->fyr) || get_ring(c->frr, c->size, &c->frr);
 }
 
-static inline int put(PyObject *list, Py_ssize_t i, double v) {
+/* a ring's item as a double; sets *err on anything but a float. No __float__ is called: Python code run
+ * here could resize or refill the rings under the borrowed pointers and indices this loop holds */
+static inline double item(PyObject *list, Py_ssize_t i, int *err) {
+    PyObject *o = PyList_GET_ITEM(list, i);
+    if (PyFloat_Check(o)) return PyFloat_AS_DOUBLE(o);
+    if (!*err)
+        PyErr_Format(PyExc_TypeError, "_stepcore: a ring holds a %.100s, not a float", Py_TYPE(o)->tp_name);
+    *err = 1;
+    return 0.0;
+}
+
+/* *grave keeps the replaced items that are not exact floats (numpy's float64 from a model of numpy
+ * scalars, a float subclass) until the run ends: freeing one could run Python code (a __del__, a weakref
+ * callback) in the middle of the loop */
+static inline int put(PyObject *list, Py_ssize_t i, double v, PyObject **grave) {
+    PyObject *old = PyList_GET_ITEM(list, i);
+    if (!PyFloat_CheckExact(old)) {
+        if (*grave == NULL && (*grave = PyList_New(0)) == NULL) return -1;
+        if (PyList_Append(*grave, old)) return -1;
+    }
     PyObject *o = PyFloat_FromDouble(v);
     if (o == NULL) return -1;
-    PyObject *old = PyList_GET_ITEM(list, i);
     PyList_SET_ITEM(list, i, o);
-    Py_DECREF(old); /* a float: freeing it runs no Python code */
+    Py_DECREF(old); /* an exact float, or one the grave holds: no Python code runs */
     return 0;
 }
 
@@ -169,7 +186,8 @@ typedef struct {
 } State;
 
 /* one step (run_history_py's loop body, for a step without a noise draw); -1 on error */
-static int step(const Consts *c, State *s, double sp, int held, double cmd, double a_held, double noise) {
+static int step(const Consts *c, State *s, double sp, int held, double cmd, double a_held, double noise,
+                PyObject **grave) {
     int err = 0;
     Py_ssize_t base = (Py_ssize_t)(s->k % c->size);
     double ylh, rlh, yl1, rl1, a0, ah, a1, ra0, ie0 = 0.0;
@@ -216,8 +234,8 @@ static int step(const Consts *c, State *s, double sp, int held, double cmd, doub
         fy0 = s->rl0, fr0 = k1r, fy1 = rl1, fr1 = k4r;
     }
     Py_ssize_t s1 = base + 1 == c->size ? 0 : base + 1;
-    if (put(c->fyr, base, fy0) || put(c->frr, base, fr0) || put(c->ry, s1, y_new) || put(c->rr, s1, r_new)
-        || put(c->fyl, s1, fy1) || put(c->frl, s1, fr1))
+    if (put(c->fyr, base, fy0, grave) || put(c->frr, base, fr0, grave) || put(c->ry, s1, y_new, grave)
+        || put(c->rr, s1, r_new, grave) || put(c->fyl, s1, fy1, grave) || put(c->frl, s1, fr1, grave))
         return -1;
     s->y = y_new, s->r = r_new, s->yl0 = yl1, s->rl0 = rl1, s->rudder = ra0;
     if (c->gi != 0.0) {
@@ -291,19 +309,22 @@ static PyObject *run_history(PyObject *module, PyObject *const *args, Py_ssize_t
     Consts c;
     State s;
     Py_ssize_t done = 0;
-    if (read_consts(tup, &c) || read_state(st, &s, &noise, &noise_next_t)) goto fail;
+    PyObject *grave = NULL;
+    if (read_consts(tup, &c) || read_state(st, &s, &noise, &noise_next_t) || check_rings(&c)) goto fail;
     if (held) a_held = c.accel * sin(cmd * c.deg);
     for (; done < n; done++, s.k++) {
         /* t as Python forms it, t0 + k * dt, never a running sum; k is exact in a double below 2**53 */
         double t = c.t0 + (double)s.k * c.dt;
         if (!held && c.noise_std != 0.0 && !(t + c.dt < noise_next_t)) break; /* a draw is due: Python's */
-        if (step(&c, &s, sp, held, cmd, a_held, noise)) goto fail;
+        if (step(&c, &s, sp, held, cmd, a_held, noise, &grave)) goto fail;
     }
     if (done > 0 && write_state(st, &s)) goto fail;
     Py_DECREF(tup);
+    Py_XDECREF(grave);
     return PyLong_FromSsize_t(done);
 fail:
     Py_DECREF(tup);
+    Py_XDECREF(grave);
     return NULL;
 }
 
