@@ -379,4 +379,7 @@ class PacketDecoder:
         if msg is not None:
             parser.total_bytes_received += n
             parser.total_packets_received += 1
+            # the parser's state after a whole packet: a later bad marker is reported again, not swallowed
+            parser.have_prefix_error = False
+            parser.expected_length = _MIN_PACKET_LEN
         return msg
