@@ -6,6 +6,8 @@ gives the same numbers (see docs/development.md). ``tools/build_stepcore.py`` bu
 in place from :data:`STEPCORE`.
 """
 
+import sys
+
 from setuptools import Extension, setup
 
 STEPCORE = Extension(
@@ -14,7 +16,8 @@ STEPCORE = Extension(
     # every double operation must round as Python's float does: no fused multiply-add (see the C file's
     # head); no -ffast-math either, which is never on unless asked for
     extra_compile_args=["-ffp-contract=off"],
-    libraries=["m"],
+    # Windows has no libm: sin() is in the C runtime, and MSVC's linker fails on a missing m.lib
+    libraries=[] if sys.platform == "win32" else ["m"],
     optional=True,
 )
 
