@@ -323,6 +323,12 @@ static PyObject *run_history(PyObject *module, PyObject *const *args, Py_ssize_t
     Py_XDECREF(grave);
     return PyLong_FromSsize_t(done);
 fail:
+    if (done > 0) { /* the rings hold the steps taken: the state must say so too, or the stepper is torn */
+        PyObject *type, *value, *traceback;
+        PyErr_Fetch(&type, &value, &traceback);
+        if (write_state(st, &s)) PyErr_Clear(); /* the first error is the one to report */
+        PyErr_Restore(type, value, traceback);
+    }
     Py_DECREF(tup);
     Py_XDECREF(grave);
     return NULL;

@@ -94,3 +94,26 @@ def test_a_model_of_numpy_scalars_gives_the_same_bits_in_both_cores() -> None:
         st.run(-10.0, 150)
     assert [float(x).hex() for x in pure._ry] == [float(x).hex() for x in comp._ry]
     assert (float(pure._y).hex(), float(pure._r).hex()) == (comp._y.hex(), comp._r.hex())
+
+
+@needs_compiled
+def test_a_run_that_fails_part_way_keeps_the_steps_it_took() -> None:
+    """The rings already hold the steps before the bad item: the step count and state must match them, so
+    the stepper, its ring mended, goes on exactly as one that never failed."""
+    m = final_model().with_controller(noise_std_deg=0.0, latency_s=0.5)
+    clean, torn = YawStepper(m, 0.01, 5.0), YawStepper(m, 0.01, 5.0)
+    plan_b = torn._plans[1][1]  # the second lag point of the half-step stage
+    bad_step = 4
+    slot = (bad_step + plan_b) % torn._size  # read first by step 4, written by none before it
+    kept = torn._ry[slot]
+    torn._ry[slot] = "not a float"
+    with pytest.raises(TypeError, match="a ring holds a str"):
+        torn.run(30.0, 100)
+    assert torn.steps == bad_step
+    torn._ry[slot] = kept
+    torn.run(30.0, 100 - bad_step)
+    clean.run(30.0, 100)
+    assert torn.steps == clean.steps
+    assert (torn.y1_wfn_deg.hex(), torn.rate_wfn_deg_s.hex()) == (clean.y1_wfn_deg.hex(),
+                                                                  clean.rate_wfn_deg_s.hex())
+    assert [x.hex() for x in torn._ry] == [x.hex() for x in clean._ry]
