@@ -17,6 +17,7 @@ import struct
 from typing import Any
 
 import pytest
+from helpers.mavstate import attributes
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from mavsail.vehicle.harness import lockstep
@@ -30,19 +31,6 @@ def _packet(msg_id: int, payload: bytes, seq: int = 7, sysid: int = 3, compid: i
     crc = M.x25crc(header[1:] + payload)
     crc.accumulate(bytes([M.mavlink_map[msg_id].crc_extra]) if msg_id in M.mavlink_map else b"\x00")
     return header + payload + struct.pack("<H", crc.crc)
-
-
-def _same(value: Any) -> Any:
-    """A value reduced to what must match: its type and its bits (repr keeps -0.0 and nan apart)."""
-    if isinstance(value, M.MAVLink_header):
-        return ("header", [(k, _same(v)) for k, v in vars(value).items()])
-    if isinstance(value, list):
-        return ("list", [_same(v) for v in value])
-    return (type(value).__name__, repr(value))
-
-
-def _attributes(msg: Any) -> list[tuple[str, Any]]:
-    return [(name, _same(value)) for name, value in vars(msg).items()]
 
 
 def _pymavlink(packet: bytes) -> Any:
@@ -75,7 +63,7 @@ def test_every_message_type_decodes_to_the_same_object_as_pymavlinks(msg_id: int
             assert got is None
             continue
         assert type(got) is type(expected)
-        assert _attributes(got) == _attributes(expected), cls.msgname
+        assert attributes(got) == attributes(expected), cls.msgname
         assert decoder.parser.total_packets_received == 1
         assert decoder.parser.total_bytes_received == len(packet)
 
@@ -138,7 +126,7 @@ def test_what_a_lockstep_session_receives_is_what_pymavlinks_parser_makes_of_the
     for _, msg in gcs.received:
         expected = _pymavlink(bytes(msg.get_msgbuf()))
         assert type(msg) is type(expected)
-        assert _attributes(msg) == _attributes(expected), msg.get_type()
+        assert attributes(msg) == attributes(expected), msg.get_type()
 
 
 def test_the_crc_without_fastcrc_is_pymavlinks_own():
@@ -174,4 +162,4 @@ def test_two_decoded_messages_share_only_what_pymavlinks_share(msg_id: int):
                 assert getattr(ours[1], name) == value, (cls.msgname, name)
     ours[0].get_header().seq += 1
     assert ours[1].get_header().seq == theirs[1].get_header().seq
-    assert _attributes(ours[1]) == _attributes(theirs[1])
+    assert attributes(ours[1]) == attributes(theirs[1])

@@ -21,6 +21,7 @@ import struct
 from typing import Any
 
 import pytest
+from helpers.mavstate import attributes, same
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as M
@@ -67,24 +68,11 @@ def _arguments(cls: Any) -> st.SearchStrategy[dict[str, Any]]:
         for packable in (True, False)))
 
 
-def _same(value: Any) -> Any:
-    """A value reduced to what must match: its type and its bits (repr keeps -0.0 and nan apart)."""
-    if isinstance(value, M.MAVLink_header):
-        return ("header", [(k, _same(v)) for k, v in vars(value).items()])
-    if isinstance(value, list):
-        return ("list", [_same(v) for v in value])
-    return (type(value).__name__, repr(value))
-
-
-def _state(obj: Any) -> list[tuple[str, Any]]:
-    return [(name, _same(value)) for name, value in vars(obj).items()]
-
-
 def _codec_state(codec: Any) -> list[tuple[str, Any]]:
     """The values a codec (or its signing state) holds that pack could change: its numbers, flags, buffers
     and keys (its structs and streams aside, and the time it was made)."""
     plain = (int, float, str, bytes, bytearray, type(None))
-    return [(name, _codec_state(value) if name == "signing" else _same(value))
+    return [(name, _codec_state(value) if name == "signing" else same(value))
             for name, value in vars(codec).items()
             if name != "startup_time" and (name == "signing" or isinstance(value, plain))]
 
@@ -119,7 +107,7 @@ def _check_same_as_pymavlink(cls: Any, kwargs: dict[str, Any], seq: int, sysid: 
     got = _outcome(lambda: PacketEncoder(our_codec).encode(ours))
     vars(ours).pop("pack", None)
     assert got == expected, cls.msgname
-    assert _state(ours) == _state(theirs), cls.msgname
+    assert attributes(ours) == attributes(theirs), cls.msgname
     assert _codec_state(our_codec) == _codec_state(their_codec)
 
 
@@ -150,7 +138,7 @@ def test_the_all_zero_payload_is_cut_to_one_byte_as_pymavlink_cuts_it(msg_id: in
     data = PacketEncoder(_codec(9, 1, 1)).encode(ours)
     assert data == theirs.pack(_codec(9, 1, 1))
     assert data[1] == 1 and len(data) == 10 + 1 + 2 and data[10] == 0
-    assert _state(ours) == _state(theirs)
+    assert attributes(ours) == attributes(theirs)
 
 
 def test_the_sequence_number_wraps_as_a_link_advances_it():
@@ -198,21 +186,21 @@ _REFUSED = [
 @pytest.mark.parametrize(("cls", "args"), _REFUSED, ids=lambda v: getattr(v, "msgname", ""))
 def test_a_value_pymavlink_refuses_raises_what_it_raises_and_changes_nothing(cls: Any, args: tuple):
     theirs, ours = cls(*copy.deepcopy(args)), cls(*copy.deepcopy(args))
-    before = _state(ours)
+    before = attributes(ours)
     with pytest.raises(Exception) as expected:
         theirs.pack(_codec(0, 1, 1))
     with pytest.raises(type(expected.value)) as got:
         PacketEncoder(_codec(0, 1, 1)).encode(ours)
     assert str(got.value) == str(expected.value)
     assert isinstance(got.value, (struct.error, TypeError, OverflowError, IndexError))
-    assert _state(ours) == _state(theirs) == before
+    assert attributes(ours) == attributes(theirs) == before
 
 
 def test_a_string_field_packs_its_bytes_as_pymavlink_does():
     for text in (b"", b"ok", b"x" * 49, b"y" * 50, b"z" * 60, "héllo".encode(), b"\xff\xfe\x00a"):
         theirs, ours = (M.MAVLink_statustext_message(6, text, 3, 1) for _ in range(2))
         assert PacketEncoder(_codec(5, 1, 1)).encode(ours) == theirs.pack(_codec(5, 1, 1)), text
-        assert _state(ours) == _state(theirs)
+        assert attributes(ours) == attributes(theirs)
     wrong = M.MAVLink_statustext_message(6, b"ok")
     wrong._text_raw = "a str where pack wants bytes"
     with pytest.raises(struct.error):
@@ -223,7 +211,7 @@ def test_arrays_of_any_sequence_type_pack_as_pymavlink_packs_them():
     for voltages in ([3700] * 10, tuple(range(10)), range(4000, 4012), [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]):
         theirs, ours = (M.MAVLink_battery_status_message(0, 0, 0, 0, voltages, 0, 0, 0, 0) for _ in range(2))
         assert PacketEncoder(_codec(0, 1, 1)).encode(ours) == theirs.pack(_codec(0, 1, 1))
-        assert _state(ours) == _state(theirs)
+        assert attributes(ours) == attributes(theirs)
 
 
 def _signing_codec() -> M.MAVLink:
