@@ -69,3 +69,16 @@ def upload_items(gcs: LockstepGcs, items):
             1, 1, seq, frame, command, 0, 1, *params, int(round(lat * 1e7)), int(round(lon * 1e7)), 0, 0))
     (ack,) = [m for m in out if m.get_type() == "MISSION_ACK"]
     return ack
+
+
+#: what a streaming boat sends in its first 30 s once armed in GUIDED and asked for its parameters
+STREAMING_TYPES = {"HEARTBEAT", "ATTITUDE", "PARAM_VALUE", "STATUSTEXT", "COMMAND_ACK", "BATTERY_STATUS"}
+
+
+def stream_for_30_s(gcs: LockstepGcs) -> set[str]:
+    """GUIDED, armed, the parameter list asked for, then 30 simulated seconds: the message types received."""
+    gcs.command_long(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 15)
+    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    gcs.send(M.MAVLink_param_request_list_message(1, 1))
+    gcs.run_until(30.0)
+    return {m.get_type() for _, m in gcs.received}

@@ -17,6 +17,7 @@ import struct
 from typing import Any
 
 import pytest
+from helpers.lockstep import STREAMING_TYPES, stream_for_30_s
 from helpers.mavstate import attributes
 from pymavlink.dialects.v20 import ardupilotmega as M
 
@@ -106,12 +107,7 @@ def test_the_lockstep_ground_station_decodes_every_packet_of_a_streaming_boat_on
         raise AssertionError(f"left to pymavlink's byte parser: {bytes(data)!r}")
 
     monkeypatch.setattr(gcs._gcs_codec, "parse_char", byte_parser)
-    gcs.command_long(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 15)
-    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
-    gcs.send(M.MAVLink_param_request_list_message(1, 1))
-    gcs.run_until(30.0)
-    types = {m.get_type() for _, m in gcs.received}
-    assert {"HEARTBEAT", "ATTITUDE", "PARAM_VALUE", "STATUSTEXT", "COMMAND_ACK", "BATTERY_STATUS"} <= types
+    assert STREAMING_TYPES <= stream_for_30_s(gcs)
     assert gcs._gcs_codec.total_packets_received == len(gcs.received)
 
 

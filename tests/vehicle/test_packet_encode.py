@@ -21,6 +21,7 @@ import struct
 from typing import Any
 
 import pytest
+from helpers.lockstep import STREAMING_TYPES, stream_for_30_s
 from helpers.mavstate import attributes, same
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -266,12 +267,7 @@ def test_the_lockstep_ground_station_packs_both_ways_without_pymavlinks_pack(mon
         raise AssertionError(f"{self.get_type()} packed by pymavlink")
 
     monkeypatch.setattr(M.MAVLink_message, "_pack", no_pymavlink_pack)
-    gcs.command_long(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 15)
-    gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
-    gcs.send(M.MAVLink_param_request_list_message(1, 1))
-    gcs.run_until(30.0)
-    types = {m.get_type() for _, m in gcs.received}
-    assert {"HEARTBEAT", "ATTITUDE", "PARAM_VALUE", "STATUSTEXT", "COMMAND_ACK", "BATTERY_STATUS"} <= types
+    assert STREAMING_TYPES <= stream_for_30_s(gcs)
 
 
 @pytest.mark.udp
