@@ -500,8 +500,7 @@ class BoatCore:
         setpoint_wfn_deg, rudder_left_deg, steady = self._steer
         if steady and self._steady_serial != self.mission.serial:  # a list changed under the navigator
             steady = False
-        # the motor's speed as the arming state gives it (drive_speed_m_s(), inline): only a tick changes it
-        physics.drive_m_s = self.target_speed_m_s if self.armed else 0.0
+        physics.drive_m_s = self.drive_speed_m_s()  # only a tick changes it
         while steps < target:
             if steps >= next_tick:
                 if not steady:
@@ -510,7 +509,7 @@ class BoatCore:
                     if self._state_steps != steps:  # not yet copied at the end of the last advance
                         self.refresh_state(t_s)
                     self._steer = setpoint_wfn_deg, rudder_left_deg, steady = guidance_tick(t_s)
-                    physics.drive_m_s = self.target_speed_m_s if self.armed else 0.0
+                    physics.drive_m_s = self.drive_speed_m_s()
                     if steady:
                         self._steady_serial = self.mission.serial
                 next_tick = steps + every

@@ -15,7 +15,6 @@ heading set point (the paper's y1, degrees west of north) or a rudder angle held
 from __future__ import annotations
 
 import math
-from math import cos, fmod, sin
 from typing import Any, Protocol
 
 from mavsail import angles
@@ -32,8 +31,6 @@ SPEED_RISE_TAU_S = 2.0
 SPEED_COAST_TAU_S = 1.25
 #: below this the speed is taken as reached (the first-order approach never quite gets there)
 _SPEED_SNAP_M_S = 0.005
-#: math.radians(x) is x times this, to the bit
-_RAD_PER_DEG = math.pi / 180.0
 
 
 class BoatPhysics(Protocol):
@@ -116,7 +113,7 @@ class PaperPhysics:
         return self.stepper.rudder_left_deg
 
     def ground_velocity_ne_m_s(self) -> tuple[float, float]:
-        h = self.heading_cw_deg * _RAD_PER_DEG
+        h = math.radians(self.heading_cw_deg)
         v = self.speed_m_s
         return v * math.cos(h), v * math.sin(h)
 
@@ -135,8 +132,6 @@ class PaperPhysics:
     def run_chunks(self, count: int, n: int, setpoint_wfn_deg: float | None, rudder_left_deg: float) -> None:
         """``count`` chunks of ``n`` steps, the position moved once per chunk: ``count`` calls of :meth:`run`
         in one (the core runs a stretch of chunks whose guidance ticks it skips this way)."""
-        # about 55 chunks a simulated second: angles.y1_wfn_to_heading_cw_deg and math.radians are written
-        # out here, with the same arithmetic
         stepper = self.stepper
         if setpoint_wfn_deg is None:
             step, command = stepper.run_rudder, rudder_left_deg
@@ -150,21 +145,14 @@ class PaperPhysics:
             step(command, n)
             y1_end = stepper.y1_wfn_deg
             # y1 is continuous, so the mean of the two ends is the mean heading of the chunk
-            mean = fmod(-0.5 * (y1_start + y1_end), 360.0)
-            if mean < 0.0:
-                mean += 360.0
-            h = (0.0 if mean >= 360.0 else mean) * _RAD_PER_DEG
-            v0 = self.speed_m_s
-            run_m = v0 * duration_s if v0 == self.drive_m_s else self._run_m(duration_s)  # at speed: no lag
-            north += run_m * cos(h)
-            east += run_m * sin(h)
+            h = math.radians(angles.y1_wfn_to_heading_cw_deg(0.5 * (y1_start + y1_end)))
+            run_m = self._run_m(duration_s)
+            north += run_m * math.cos(h)
+            east += run_m * math.sin(h)
         self.north_m, self.east_m = north, east
         self.y1_wfn_deg = y1_end
         self.rate_wfn_deg_s = stepper.rate_wfn_deg_s
-        heading = fmod(-y1_end, 360.0)
-        if heading < 0.0:
-            heading += 360.0
-        self.heading_cw_deg = 0.0 if heading >= 360.0 else heading
+        self.heading_cw_deg = angles.y1_wfn_to_heading_cw_deg(y1_end)
 
     def _run_m(self, duration_s: float) -> float:
         """Distance run in ``duration_s`` as the speed moves towards the drive (exact for a first-order

@@ -153,9 +153,8 @@ class StreamTable:
             head = lane[0]
             next_s = head.next_s
             if next_s <= now_s:
-                # Stream.reschedule, written out once for the lane (its streams have the same times)
-                nxt = next_s + head.interval_s
-                next_s = nxt if nxt > now_s else now_s + head.interval_s
+                head.reschedule(now_s)  # once for the lane: its streams have the same times
+                next_s = head.next_s
                 for stream in lane:
                     stream.next_s = next_s
                 due_lanes.append(lane)

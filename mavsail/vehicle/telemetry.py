@@ -79,8 +79,6 @@ _SPARE_CHANNELS = tuple(range(4, SERVO_CHANNELS + 1))
 _NO_SPARES = (0,) * len(_SPARE_CHANNELS)
 #: RC_CHANNELS 5..18: no pilot input
 _NO_RC = (0,) * 14
-#: math.radians(x) is x times this, to the bit
-_RAD_PER_DEG = math.pi / 180.0
 #: how often a sailing boat sends WIND by default, seconds
 WIND_INTERVAL_S = 1.0
 
@@ -257,27 +255,25 @@ class Telemetry(Part):
             m.MAV_TYPE_SURFACE_BOAT, m.MAV_AUTOPILOT_ARDUPILOTMEGA, base, mode.number, status, 3
         )
 
-    # the builders below run for every message streamed (ATTITUDE ten times a simulated second): each reads
-    # the physics once, with the boot time and the degrees-to-radians factor at hand
     def _attitude(self, now_s: float) -> Any:
         physics = self.core.physics
         return m.MAVLink_attitude_message(
-            int((now_s - self._boot_s) * 1000.0) & 0xFFFFFFFF,
-            physics.roll_deg() * _RAD_PER_DEG,  # the heel
+            self._time_boot_ms(now_s),
+            math.radians(physics.roll_deg()),  # the heel
             0.0,
-            angles.wrap_180(physics.heading_cw_deg) * _RAD_PER_DEG,
+            math.radians(angles.wrap_180(physics.heading_cw_deg)),
             0.0,
             0.0,
-            angles.rate_wfn_to_cw_deg_s(physics.rate_wfn_deg_s) * _RAD_PER_DEG,
+            math.radians(angles.rate_wfn_to_cw_deg_s(physics.rate_wfn_deg_s)),
         )
 
     def _global_position_int(self, now_s: float) -> Any:
         core = self.core
         physics = core.physics
-        lat, lon = core.plane.to_lat_lon(physics.north_m, physics.east_m)
+        lat, lon = core.lat_lon_deg
         vn, ve = physics.ground_velocity_ne_m_s()  # over the ground: with leeway and current
         return m.MAVLink_global_position_int_message(
-            int((now_s - self._boot_s) * 1000.0) & 0xFFFFFFFF,
+            self._time_boot_ms(now_s),
             round(lat * 1e7),
             round(lon * 1e7),
             round(core.home_alt_m * 1000.0),
@@ -293,7 +289,7 @@ class Telemetry(Part):
         physics = self.core.physics
         vn, ve = physics.ground_velocity_ne_m_s()
         return m.MAVLink_local_position_ned_message(
-            int((now_s - self._boot_s) * 1000.0) & 0xFFFFFFFF, physics.north_m, physics.east_m, 0.0, vn, ve,
+            self._time_boot_ms(now_s), physics.north_m, physics.east_m, 0.0, vn, ve,
             0.0
         )
 
@@ -313,9 +309,9 @@ class Telemetry(Part):
     def _gps_raw_int(self, now_s: float) -> Any:
         core = self.core
         physics = core.physics
-        lat, lon = core.plane.to_lat_lon(physics.north_m, physics.east_m)
+        lat, lon = core.lat_lon_deg
         return m.MAVLink_gps_raw_int_message(
-            int((now_s - self._boot_s) * 1e6),
+            self._time_boot_us(now_s),
             m.GPS_FIX_TYPE_3D_FIX,
             round(lat * 1e7),
             round(lon * 1e7),
@@ -382,7 +378,7 @@ class Telemetry(Part):
     def _servo_output_raw(self, now_s: float) -> Any:
         spare = self.core.servo_pwm
         return m.MAVLink_servo_output_raw_message(
-            int((now_s - self._boot_s) * 1e6) & 0xFFFFFFFF,
+            self._time_boot_us(now_s) & 0xFFFFFFFF,
             0,
             self._rudder_pwm(),
             spare.get(2, 0),
@@ -395,7 +391,7 @@ class Telemetry(Part):
         ch1 = core.manual_pwm if now_s < core.manual_until_s else _PWM_CENTRE
         centre = _PWM_CENTRE
         return m.MAVLink_rc_channels_message(
-            int((now_s - self._boot_s) * 1000.0) & 0xFFFFFFFF, 4, ch1, centre, centre, centre, *_NO_RC, 255
+            self._time_boot_ms(now_s), 4, ch1, centre, centre, centre, *_NO_RC, 255
         )
 
     def _nav_controller_output(self, now_s: float) -> Any:
